@@ -5,14 +5,17 @@ part of the state-matrix eigenvalues, ``g(U) = max Re lambda(U)``, rises
 through zero. The solve is fixed-cost, so it ``vmap``s without lanes waiting
 for each other:
 
-1. bracket: ``g`` on a uniform grid of ``n_grid`` speeds (one batched ``eig``);
-   the first grid speed where ``g`` exceeds ``growth_tolerance`` and its
-   predecessor bound the lowest crossing (no earlier crossing is skipped unless
-   a whole unstable interval fits between two grid speeds: refine ``n_grid``
-   for narrow humps);
-2. refine: from the false-position point of the bracket, ``n_newton``
-   safeguarded Newton steps on ``g`` (the slope from the eigenvectors; a step
-   that would leave the shrinking bracket bisects instead);
+1. bracket: the Routh-Hurwitz test of the characteristic polynomial
+   (:mod:`jaxflutter.characteristic`, no ``eig``) on a uniform grid of
+   ``n_grid`` speeds; the first unstable grid speed and its predecessor bound
+   the lowest crossing (no earlier crossing is skipped unless a whole unstable
+   interval fits between two grid speeds: refine ``n_grid`` for narrow humps);
+2. refine: ``n_polish`` bisections of the bracket on the same test, then one
+   eigen-decomposition at the root confirms it (the Newton correction on
+   ``g`` must be negligible), gives the critical eigenvalue, its eigenvectors
+   and ``dg/dU``, and takes the last Newton step. ``bracket="eig"`` selects
+   the reference pipeline instead: ``eig`` on the grid, bisections and
+   safeguarded Newton steps with eigenvector tracking;
 3. differentiate: ``jax.lax.custom_root`` applies the implicit function theorem
    at the converged root, ``dU = -(dg/dtheta) / (dg/dU)``, so derivatives do not
    depend on the iterations (eigenvalue derivatives of a simple eigenvalue).
@@ -33,6 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float, Int
 
+from .characteristic import characteristic_polynomial, routh_stable
 from .divergence import divergence_speeds
 from .lags import LagApproximation
 from .section import Section
@@ -64,7 +68,22 @@ class Status(enum.IntEnum):
 
 
 class SolverOptions(NamedTuple):
-    """Static settings of the onset solve (hashable, so they can be ``jit``-static)."""
+    """Static settings of the onset solve (hashable, so they can be ``jit``-static).
+
+    Attributes:
+        n_grid: speeds of the bracketing grid ``vmax * (1 .. n_grid) / n_grid``.
+        n_bisect: eig-based bisections of the grid bracket (``"eig"``).
+        n_newton: eig-based refinement steps of the ``"eig"`` bracketing.
+        growth_tolerance: ``g = max Re lambda - growth_tolerance`` is the function solved.
+        speed_tolerance: relative step size below which the root counts as converged.
+        frequency_tolerance: ``|Im lambda|`` at or below which the onset is divergence.
+        bracket: ``"polynomial"`` (default): the grid and ``n_polish``
+            bisections run on the Routh-Hurwitz test of the characteristic
+            polynomial (no eig), and one eigen-decomposition confirms the
+            root; ``"eig"``: an eig per grid speed, ``n_bisect`` bisections
+            and ``n_newton`` eig-based Newton steps (the reference method).
+        n_polish: bisections of the grid bracket on the Routh test (``"polynomial"``).
+    """
 
     n_grid: int = 40
     n_bisect: int = 3
@@ -72,6 +91,8 @@ class SolverOptions(NamedTuple):
     growth_tolerance: float = 1e-10
     speed_tolerance: float = 1e-10
     frequency_tolerance: float = 1e-7
+    bracket: str = "polynomial"
+    n_polish: int = 36
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -255,41 +276,194 @@ def _bracket_and_refine(
     return root, jnp.stack([found, converged, from_rest, finite]).astype(float)
 
 
+def _serialised(value, *after):
+    """``value`` (a pytree of arrays), made to depend on the arrays ``after``.
+
+    jaxlib's CPU LAPACK kernels split a vmapped batch over the intra-op thread
+    pool and block until the pieces finish; when XLA runs two independent such
+    calls at once, each can hold a pool thread while waiting for pieces that
+    need the other (observed: a deadlock on a 2-core machine, two concurrent
+    batched ``trsm``). XLA's CPU runtime orders work by buffer use, so an
+    optimisation barrier is not enough: the dependency is a real (zero-valued)
+    arithmetic one, which keeps the LAPACK calls of the solve one at a time.
+    """
+    # min(|x|, 0) is 0 for any x but NaN, including inf (inf * 0 would be NaN).
+    tie = sum(jnp.minimum(jnp.abs(jnp.ravel(d)[0]), 0.0) for d in jax.tree_util.tree_leaves(after))
+    return jax.tree_util.tree_map(lambda v: v + tie.astype(v.dtype), value)
+
+
+def _eigen_confirm(
+    coefficients: StateMatrixCoefficients, speed: Array
+) -> tuple[Array, Array, Array, Array]:
+    """Dominant eigenvalue of ``A(U)``, ``dlambda/dU`` and its left and right eigenvectors.
+
+    One eigen-decomposition; the left eigenvector ``u`` solves ``V^T u = e_i``,
+    so that ``u^T v = 1`` and ``dlambda/dU = u^T A'(U) v``.
+    """
+    values, vectors = jnp.linalg.eig(coefficients.at(speed))
+    i = dominant_index(values)
+    right = vectors[:, i]
+    left = jnp.linalg.solve(vectors.T, jax.nn.one_hot(i, values.shape[0], dtype=vectors.dtype))
+    d_lambda = left @ (coefficients.derivative(speed).astype(vectors.dtype) @ right)
+    return values[i], d_lambda, left, right
+
+
+#: Growth rate treated as round-off when deciding "unstable from rest".
+_ROUND_OFF_GROWTH = 1e-13
+
+#: Largest Newton correction (relative) at which the eig confirmation accepts
+#: the Routh bracket; one Newton step from there leaves an error ~1e-16.
+_CONFIRM_TOLERANCE = 1e-7
+
+
+def _polynomial_bracket_and_refine(
+    coefficients: StateMatrixCoefficients,
+    static_divergence: Array,
+    n_dof: int,
+    poles: Array,
+    vmax,
+    options: SolverOptions,
+):
+    """Lowest root of ``g(U) = max Re lambda - tol`` in ``(0, vmax]``; one ``eig`` in all.
+
+    1. Routh test (:func:`~jaxflutter.characteristic.routh_stable`) on the
+       ``n_grid`` speed grid: the first unstable grid speed and its predecessor
+       bracket the lowest crossing (a whole unstable interval narrower than
+       the grid step can be missed, as with an eig grid of the same size);
+       when the first grid speed is already unstable, the lower end is 1/64
+       of it, or 1/4096; if both are unstable the onset is not bracketed and
+       the section is unstable from rest;
+    2. ``n_polish`` bisections of that bracket on the Routh test;
+    3. one eigen-decomposition at the unstable end confirms it: the Newton
+       correction ``-g / g'`` must be below ``1e-7`` (relative), and the step
+       is taken; a real critical root next to a static divergence speed is
+       snapped to it (``g`` is flat there: a slow lag root crowds the origin).
+       Otherwise the status is ``NOT_CONVERGED``, never a silent guess.
+
+    Returns ``(root, flags, held)``: flags ``(found, converged, from_rest,
+    finite)`` as floats (``custom_root``'s aux gets a tangent), ``held`` the
+    real and imaginary parts of ``(lambda(root), dlambda/dU, left, right)``,
+    ``lambda(root)`` extrapolated to first order over the final step.
+    """
+    tol = options.growth_tolerance
+    chi = characteristic_polynomial(coefficients, n_dof, poles)
+    grid = speed_grid(vmax, options.n_grid)
+    unstable = ~routh_stable(chi, grid, tol)
+    found = jnp.any(unstable)
+    first = jnp.argmax(unstable)
+    grid_hi = grid[first]
+    low = [grid_hi / 64.0, grid_hi / 4096.0]
+    low_stable = [routh_stable(chi, u, tol) for u in low]
+    grid_lo = jnp.where(
+        first > 0, grid[jnp.maximum(first - 1, 0)], jnp.where(low_stable[0], low[0], low[1])
+    )
+    unbracketed = found & (first == 0) & ~low_stable[0] & ~low_stable[1]
+
+    def bisect(_, bracket):
+        lo, hi = bracket
+        mid = 0.5 * (lo + hi)
+        stable = routh_stable(chi, mid, tol)
+        return jnp.where(stable, mid, lo), jnp.where(stable, hi, mid)
+
+    lo, hi = jax.lax.fori_loop(0, options.n_polish, bisect, (grid_lo, grid_hi))
+    active = found & ~unbracketed
+    x = jnp.where(active, hi, jnp.where(unbracketed, grid_lo, vmax))
+    value, d_lambda, left, right = _eigen_confirm(coefficients, _serialised(x, chi))
+    g, slope = jnp.real(value) - tol, jnp.real(d_lambda)
+    step = -g / jnp.where(slope != 0, slope, 1.0)
+    scale = jnp.maximum(x, options.speed_tolerance)
+    consistent = (slope != 0) & (jnp.abs(step) <= _CONFIRM_TOLERANCE * scale)
+    nearest = static_divergence[jnp.argmin(jnp.abs(static_divergence - x))]
+    snap = (
+        (jnp.abs(jnp.imag(value)) <= options.frequency_tolerance)
+        & (jnp.abs(nearest - x) <= 1e-4 * x)
+        & routh_stable(chi, nearest * (1.0 - 1e-9), tol)
+    )
+    # Where g is nearly flat in U (very low speed) the growth rate at the
+    # tolerance to within 1e-3 of it is as good a test as the step.
+    flat = jnp.abs(g) <= 1e-3 * tol
+    converged = snap | consistent | flat
+    root = jnp.where(snap, nearest, jnp.where(consistent, x + step, x))
+    root = jnp.where(active, root, x)
+    # Unstable from rest: the onset is in the first grid interval and growth is
+    # above round-off already at 1/8 of it (the onset reported is only where
+    # growth exceeds `tol`).
+    from_rest = unbracketed | (
+        found & (first == 0) & ~routh_stable(chi, root / 8.0, _ROUND_OFF_GROWTH)
+    )
+    finite = jnp.all(jnp.isfinite(chi)) & (~active | jnp.isfinite(value))
+    value = value + d_lambda * (root - x)
+    root = jnp.where(found, root, vmax)
+    flags = jnp.stack([found, converged, from_rest, finite]).astype(float)
+    parts = (value, d_lambda, left, right)
+    return root, flags, tuple(t for z in parts for t in (jnp.real(z), jnp.imag(z)))
+
+
+@jax.custom_jvp
+def _held_eigenvalue(matrix: Array, value: Array, left: Array, right: Array) -> Array:
+    """An eigenvalue of ``matrix`` computed elsewhere (``value``, with its eigenvectors).
+
+    Differentiates like :func:`~jaxflutter.statespace.dominant_eigenvalue`
+    (``dlambda = u^T dA v``) without decomposing ``matrix`` again.
+    """
+    return value
+
+
+@_held_eigenvalue.defjvp
+def _held_eigenvalue_jvp(primals, tangents):
+    _, value, left, right = primals
+    return value, left @ (tangents[0].astype(right.dtype) @ right)
+
+
 def _scalar_tangent_solve(g, y):
     slope = g(1.0)
     return y / jnp.where(slope == 0.0, 1.0, slope)
 
 
-def onset_speed(
+def _onset(
     section: Section,
     lags: LagApproximation,
-    vmax: ArrayLike = 5.0,
-    options: SolverOptions = DEFAULT_OPTIONS,
-) -> tuple[Float[Array, ""], Int[Array, ""]]:
-    """Lowest instability onset speed in ``(0, vmax]`` and its :class:`Status` (one section).
-
-    Differentiable in ``section`` and ``lags`` by implicit differentiation.
-    Returns ``(speed, status)`` with ``speed = inf`` when there is no crossing.
-    """
-
+    vmax: ArrayLike,
+    options: SolverOptions,
+):
+    """``(speed, status, held)``; ``held`` is the eigen-data of the polynomial path (or None)."""
+    if options.bracket not in ("polynomial", "eig"):
+        raise ValueError(f"bracket must be 'polynomial' or 'eig', got {options.bracket!r}")
     coefficients = state_matrix_coefficients(section, lags)
 
     def g(speed):
         return jnp.real(dominant_eigenvalue(coefficients.at(speed))) - options.growth_tolerance
 
-    root, flags = jax.lax.custom_root(
-        g,
-        jnp.asarray(vmax, dtype=float),
-        lambda _, __: _bracket_and_refine(
-            jax.lax.stop_gradient(coefficients),
-            jax.lax.stop_gradient(divergence_speeds(section)),
-            vmax,
-            options,
-        ),
-        _scalar_tangent_solve,
-        has_aux=True,
+    held_coefficients = jax.lax.stop_gradient(coefficients)
+    # Sequenced after the coefficients (their mass-matrix inverse is a LAPACK call too).
+    static_divergence = jax.lax.stop_gradient(
+        divergence_speeds(_serialised(section, held_coefficients))
     )
-    found, converged, from_rest, finite = jax.lax.stop_gradient(flags) > 0.5
+    held_coefficients = _serialised(held_coefficients, static_divergence)
+    if options.bracket == "eig":
+
+        def solve(_, __):
+            return _bracket_and_refine(held_coefficients, static_divergence, vmax, options)
+
+    else:
+
+        def solve(_, __):
+            root, flags, held = _polynomial_bracket_and_refine(
+                held_coefficients,
+                static_divergence,
+                section.n_dof,
+                jax.lax.stop_gradient(lags.poles),
+                vmax,
+                options,
+            )
+            return root, (flags, held)
+
+    root, aux = jax.lax.custom_root(
+        g, jnp.asarray(vmax, dtype=float), solve, _scalar_tangent_solve, has_aux=True
+    )
+    aux = jax.lax.stop_gradient(aux)
+    flags, held = aux if options.bracket == "polynomial" else (aux, None)
+    found, converged, from_rest, finite = flags > 0.5
     status = jnp.where(
         ~finite,
         Status.NON_FINITE,
@@ -304,7 +478,22 @@ def onset_speed(
         ),
     )
     speed = jnp.where(found & finite, root, jnp.where(finite, jnp.inf, jnp.nan))
-    return speed, status.astype(jnp.int32)
+    return speed, status.astype(jnp.int32), held
+
+
+def onset_speed(
+    section: Section,
+    lags: LagApproximation,
+    vmax: ArrayLike = 5.0,
+    options: SolverOptions = DEFAULT_OPTIONS,
+) -> tuple[Float[Array, ""], Int[Array, ""]]:
+    """Lowest instability onset speed in ``(0, vmax]`` and its :class:`Status` (one section).
+
+    Differentiable in ``section`` and ``lags`` by implicit differentiation.
+    Returns ``(speed, status)`` with ``speed = inf`` when there is no crossing.
+    """
+    speed, status, _ = _onset(section, lags, vmax, options)
+    return speed, status
 
 
 def normalise_mode(section: Section, vector: Complex[Array, " n"]) -> Complex[Array, " n"]:
@@ -351,12 +540,22 @@ def _flutter_speed(
         ``grad``, ``jacfwd``, ``jacrev``), and so are ``frequency`` and
         ``reduced_frequency`` through the eigenvalue at the onset.
     """
-    speed, status = onset_speed(section, lags, vmax, options)
+    speed, status, held = _onset(section, lags, vmax, options)
     found = jnp.isfinite(speed)
     safe_speed = jnp.where(found, speed, jnp.asarray(vmax, dtype=float))
     coefficients = state_matrix_coefficients(section, lags)
-    lam = dominant_eigenvalue(coefficients.at(safe_speed))
-    mode, slope = _mode_and_slope(section, jax.lax.stop_gradient(coefficients), safe_speed)
+    if held is None:
+        lam = dominant_eigenvalue(coefficients.at(safe_speed))
+        mode, slope = _mode_and_slope(section, jax.lax.stop_gradient(coefficients), safe_speed)
+    else:
+        # The refinement's last eigen-decomposition serves for the eigenvalue,
+        # its derivative, the mode and the slope (no further eig).
+        value, d_lambda, left, right = (
+            held[2 * k] + 1j * held[2 * k + 1] for k in range(len(held) // 2)
+        )
+        lam = _held_eigenvalue(coefficients.at(safe_speed), value, left, right)
+        mode = normalise_mode(section, right[: section.n_dof])
+        slope = jnp.real(d_lambda)
     frequency = jnp.abs(jnp.imag(lam))
     divergence = frequency <= options.frequency_tolerance
     frequency = jnp.where(divergence, 0.0, frequency)

@@ -17,14 +17,13 @@ from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax.sharding import NamedSharding, PartitionSpec
 
 from .divergence import divergence_speed
 from .flutter import DEFAULT_OPTIONS, SolverOptions, flutter_speed
 from .lags import FIT8, LagApproximation
-from .section import DOF_NAMES, Section, check_range, parse_dofs
+from .section import DOF_NAMES, Section, check_range, parse_dofs, thin_plate_section
 
 AXES = ("a", "kappa", "wz", "wd")
 
@@ -119,8 +118,6 @@ def sweep(
     Returns:
         :class:`SweepResult`.
     """
-    from .section import thin_plate_section
-
     dofs = parse_dofs(dofs)
     values = {
         name: np.atleast_1d(np.asarray(v, dtype=float))
@@ -136,13 +133,9 @@ def sweep(
     shape = mesh_values[0].shape
     flat = [m.ravel() for m in mesh_values]
     total = flat[0].size
-    # Validate every point once, on the host, with the user-facing messages.
-    thin_plate_section(
-        *(f for f in (flat[0], flat[1], flat[2], flat[3])),
-        dofs=dofs,
-        structural_damping=structural_damping,
-    )
-
+    # Every point validated once, on the host, with the user-facing messages.
+    points = thin_plate_section(*flat, dofs=dofs, structural_damping=structural_damping).broadcast()
+    points = jax.tree_util.tree_map(np.asarray, points)
     devices = jax.devices()
     n_dev = len(devices)
     chunk = -(-min(chunk_size, total) // n_dev) * n_dev
@@ -154,26 +147,14 @@ def sweep(
     report = _progress_bar if progress is True else (progress or None)
     start = time.perf_counter()
     for lo in range(0, total, chunk):
-        part = [f[lo : lo + chunk] for f in flat]
-        n = part[0].size
-        # Pad the last chunk with copies of its first point: same shapes, one compilation.
-        part = [np.concatenate([p, np.full(chunk - n, p[0])]) for p in part]
-        a_, kappa_, wz_, wd_ = (jax.device_put(jnp.asarray(p), sharding) for p in part)
-        sections = Section(
-            a=a_,
-            kappa=kappa_,
-            plunge_frequency_ratio=wz_,
-            camber_frequency_ratio=wd_,
-            x_alpha=-a_,
-            r_alpha2=1.0 / 3.0 + a_ * a_,
-            r_delta2=jnp.full_like(a_, 4.0 / 45.0),
-            x_delta=jnp.zeros_like(a_),
-            r_alpha_delta=jnp.zeros_like(a_),
-            damping_plunge=jnp.full_like(a_, structural_damping),
-            damping_pitch=jnp.full_like(a_, structural_damping),
-            damping_camber=jnp.full_like(a_, structural_damping),
-            dofs=dofs,
-        )
+        n = min(chunk, total - lo)
+
+        def take(field: np.ndarray, lo: int = lo, n: int = n) -> np.ndarray:
+            # Pad the last chunk with copies of its first point: one compilation.
+            part = field[lo : lo + n]
+            return np.concatenate([part, np.full(chunk - n, part[0])])
+
+        sections = jax.device_put(jax.tree_util.tree_map(take, points), sharding)
         result = _solve_chunk_jit(sections, lags, vmax, options)
         for store, array in zip(outputs, result, strict=True):
             store.append(np.asarray(array)[:n])

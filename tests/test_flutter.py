@@ -174,3 +174,41 @@ def test_forward_reverse_and_vmap_grad_agree():
             assert float(getattr(per_section, field)[i]) == pytest.approx(
                 expected, rel=1e-10, abs=1e-14
             )
+
+
+@pytest.mark.parametrize("lags", [jf.JONES, FIT8], ids=["jones", "fit"])
+def test_routh_bracketing_equals_eig_bracketing(lags):
+    """The Routh-Hurwitz bracketing (default) and the eig-grid bracketing agree on random
+    3-dof sections: same kind and status everywhere, speeds within 1e-8 where converged."""
+    rng = np.random.default_rng(7)
+    n = 300
+    batch = jf.thin_plate_section(
+        rng.uniform(-0.4, 0.4, n),
+        rng.uniform(0.02, 0.5, n),
+        rng.uniform(0.02, 3.0, n),
+        rng.uniform(0.02, 3.0, n),
+        structural_damping=0.005,
+    ).broadcast()
+
+    def solve(bracket):
+        options = jf.SolverOptions(bracket=bracket)
+        return jax.jit(jax.vmap(lambda s: flutter_speed(s, lags, 5.0, options)))(batch)
+
+    routh, eig = solve("polynomial"), solve("eig")
+    np.testing.assert_array_equal(np.asarray(routh.kind), np.asarray(eig.kind))
+    routh_ok = np.asarray(routh.status) == Status.CONVERGED
+    eig_ok = np.asarray(eig.status) == Status.CONVERGED
+    both = routh_ok & eig_ok
+    assert both.sum() > 0.9 * n and routh_ok.sum() >= eig_ok.sum()
+    np.testing.assert_allclose(
+        np.asarray(routh.speed)[both], np.asarray(eig.speed)[both], rtol=1e-8
+    )
+    np.testing.assert_allclose(
+        np.asarray(routh.frequency)[both], np.asarray(eig.frequency)[both], rtol=1e-6
+    )
+    # Where only one converged, its speed is the dense NumPy + brentq onset.
+    for i in np.flatnonzero(routh_ok != eig_ok):
+        section = jax.tree_util.tree_map(lambda x, i=i: x[i], batch)
+        winner = routh if routh_ok[i] else eig
+        expected = reference_onset(section, lags, 5.0)
+        assert float(winner.speed[i]) == pytest.approx(expected, rel=1e-8)

@@ -1,0 +1,200 @@
+"""Characteristic polynomial of the state matrix and the Routh-Hurwitz stability test.
+
+In ``sigma = s / U`` the lag poles ``-b_j U`` of the state matrix become
+``-b_j``, independent of the speed ``U``, and ``det(s I - A(U))`` becomes a
+polynomial ``chi(sigma, U)`` of degree ``m`` in ``sigma`` and ``2 n`` in ``U``
+whose coefficients are computed once per section. Its roots are
+``lambda / U``, so for ``U > 0`` it is stable exactly when ``A(U)`` is.
+Deciding stability at a speed then costs a polynomial evaluation and one Routh
+array (a few hundred flops, no ``eig``): this is what makes the bracketing of
+the flutter solve cheap, and it is made of elementwise operations that
+vectorise on any device.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Bool, Float
+
+from .statespace import StateMatrixCoefficients
+
+
+def _poly_mul(p: dict, q: dict) -> dict:
+    """Product of bivariate polynomials stored as ``{(sigma power, U power): value}``."""
+    out: dict = {}
+    for (i, j), a in p.items():
+        for (k, l), b in q.items():
+            key = (i + k, j + l)
+            out[key] = out[key] + a * b if key in out else a * b
+    return out
+
+
+def _poly_add(p: dict, q: dict, sign: float = 1.0) -> dict:
+    out = dict(p)
+    for key, b in q.items():
+        out[key] = out[key] + sign * b if key in out else sign * b
+    return out
+
+
+def _poly_neg(p: dict) -> dict:
+    return {key: -v for key, v in p.items()}
+
+
+def _poly_dense(p: dict, shape: tuple[int, int], zero: Array) -> Array:
+    return jnp.stack(
+        [jnp.stack([p.get((i, j), zero) for j in range(shape[1])]) for i in range(shape[0])]
+    )
+
+
+def _lag_product(poles: Array, indices) -> Array:
+    """Ascending coefficients of ``prod_{j in indices} (sigma + b_j)``."""
+    out = [jnp.ones((), poles.dtype)]
+    for j in indices:
+        b = poles[j]
+        out = [b * out[0]] + [out[k - 1] + b * out[k] for k in range(1, len(out))] + [out[-1]]
+    return jnp.stack(out)
+
+
+def _toeplitz(kernel: Array, n_in: int) -> Array:
+    """``T[t, s] = kernel[t - s]``: convolution with ``kernel`` as a matrix."""
+    n_k = kernel.shape[-1]
+    lag = np.arange(n_k + n_in - 1)[:, None] - np.arange(n_in)[None, :]
+    valid = (lag >= 0) & (lag < n_k)
+    return jnp.where(valid, kernel[np.clip(lag, 0, n_k - 1)], 0.0)
+
+
+def characteristic_polynomial(
+    coefficients: StateMatrixCoefficients, n_dof: int, poles: ArrayLike
+) -> Float[Array, "m1 q"]:
+    """Coefficients ``C[k, p]`` of ``chi(sigma, U) = sum C[k, p] sigma^k U^p`` (one section).
+
+    ``chi(lambda / U, U) = 0`` exactly at the eigenvalues ``lambda`` of ``A(U)``;
+    ``chi`` is ``U^(2 n - m) det(U sigma I - A(U))``, monic in ``sigma`` up to the
+    factor ``U^(2 n)``. Shape ``(m + 1, 2 n + 1)``, ``m = 2 n + n_lag``.
+
+    It uses the block structure of :func:`~jaxflutter.statespace.state_matrix_coefficients`:
+    eliminating the lag states (each driven by the same downwash ``w``) leaves
+    ``det(P(s) - r(s) w(s)^T)`` with the quadratic matrix polynomial ``P`` of the
+    structure and a rank-one circulatory term, which the matrix determinant lemma
+    turns into ``det P - w^T adj(P) r``. The determinant and adjugate are
+    expanded symbolically (``n_dof <= 3``); everything fuses into elementwise code.
+
+    Args:
+        coefficients: ``A(U) = A0 + U A1 + U^2 A2`` of one section.
+        n_dof: number of active dofs (static).
+        poles: the lag poles ``b_j`` (``lags.poles``).
+    """
+    a0, a1, a2 = coefficients
+    n = n_dof
+    m = a0.shape[-1]
+    n_lag = m - 2 * n
+    v = slice(n, 2 * n)
+    one = jnp.ones((), a0.dtype)
+    zero = jnp.zeros((), a0.dtype)
+
+    # P(sigma U) = U^2 sigma^2 I - U sigma F_v(U) - F_q(U), entries as {(sigma, U): value}.
+    def entry(i: int, k: int) -> dict:
+        p = {
+            (1, 1): -a0[v, v][i, k],
+            (1, 2): -a1[v, v][i, k],
+            (0, 0): -a0[v, :n][i, k],
+            (0, 2): -a2[v, :n][i, k],
+        }
+        if i == k:
+            p[(2, 2)] = one
+        return p
+
+    p = [[entry(i, k) for k in range(n)] for i in range(n)]
+    if n == 1:
+        det, adj = p[0][0], [[{(0, 0): one}]]
+    elif n == 2:
+        det = _poly_add(_poly_mul(p[0][0], p[1][1]), _poly_mul(p[0][1], p[1][0]), -1.0)
+        adj = [[p[1][1], _poly_neg(p[0][1])], [_poly_neg(p[1][0]), p[0][0]]]
+    elif n == 3:
+
+        def cofactor(r: int, c: int) -> dict:
+            (i, j), (x, y) = [t for t in range(3) if t != r], [t for t in range(3) if t != c]
+            minor = _poly_add(_poly_mul(p[i][x], p[j][y]), _poly_mul(p[i][y], p[j][x]), -1.0)
+            return minor if (r + c) % 2 == 0 else _poly_neg(minor)
+
+        cof = [[cofactor(r, c) for c in range(3)] for r in range(3)]
+        det = _poly_add(
+            _poly_add(_poly_mul(p[0][0], cof[0][0]), _poly_mul(p[0][1], cof[0][1])),
+            _poly_mul(p[0][2], cof[0][2]),
+        )
+        adj = [[cof[k][i] for k in range(3)] for i in range(3)]
+    else:
+        raise ValueError(f"characteristic_polynomial handles 1 to 3 dofs, got {n}")
+    side = 2 * n + 1
+    poles = jnp.asarray(poles, dtype=a0.dtype)
+    # chi = ell(sigma) det P - U^2 (sigma d + e)^T adj(P) sum_j vx_j ell_j(sigma),
+    # ell = prod (sigma + b_j), ell_j = ell / (sigma + b_j), vx_j the lag columns of A2.
+    chi = _toeplitz(_lag_product(poles, range(n_lag)), side) @ _poly_dense(det, (side, side), zero)
+    if n_lag:
+        inner = 2 * n - 1
+        adj_dense = jnp.stack(
+            [
+                jnp.stack([_poly_dense(adj[i][k], (inner, inner), zero) for k in range(n)], -1)
+                for i in range(n)
+            ],
+            -2,
+        )  # (sigma, U, i, k)
+        d, e = a0[2 * n, v], a1[2 * n, :n]
+        pad = jnp.zeros((1, inner, n), a0.dtype)
+        w_adj = jnp.concatenate([jnp.einsum("i,suik->suk", e, adj_dense), pad]) + jnp.concatenate(
+            [pad, jnp.einsum("i,suik->suk", d, adj_dense)]
+        )  # (sigma, U, k): (sigma d + e)^T adj
+        ell_j = jnp.stack(
+            [_lag_product(poles, [i for i in range(n_lag) if i != j]) for j in range(n_lag)]
+        )
+        rho = a2[v, 2 * n :] @ ell_j  # (k, sigma)
+        outer = jnp.einsum("suk,kc->suc", w_adj, rho)
+        n_s = outer.shape[0]
+        diagonal = np.zeros((n_s, n_lag, n_s + n_lag - 1))
+        for s_ in range(n_s):
+            diagonal[s_, np.arange(n_lag), s_ + np.arange(n_lag)] = 1.0
+        q = jnp.einsum("suc,sct->tu", outer, diagonal)
+        chi = chi - jnp.pad(q, ((0, m + 1 - q.shape[0]), (2, side - 2 - q.shape[1])))
+    return chi
+
+
+def coefficients_at(chi: Float[Array, "m1 q"], speed: ArrayLike) -> list[Array]:
+    """``[c_0(U), ..., c_m(U)]``, coefficients of ``chi(., U)`` in ``sigma``, any speed shape."""
+    speed = jnp.asarray(speed)
+    powers = jnp.stack([speed**p for p in range(chi.shape[1])])
+    values = jnp.tensordot(chi, powers, axes=1)
+    return [values[k] for k in range(chi.shape[0])]
+
+
+def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Bool[Array, ...]:
+    """Routh-Hurwitz test: every eigenvalue of ``A(U)`` has ``Re lambda < tol``.
+
+    Args:
+        chi: :func:`characteristic_polynomial` of one section.
+        speed: speeds ``U > 0`` of any shape.
+        tol: growth-rate threshold (``1 / time`` in units of ``1 / omega_alpha``).
+
+    The polynomial is shifted by ``sigma -> sigma + tol / U`` to first order
+    (the square of the shift is below round-off for the speeds and tolerances
+    the solver uses). ``A(U)`` is stable iff every entry of the first column
+    of the Routh array is positive; NaN compares False, so non-finite input is
+    never stable. Returns a boolean array of the shape of ``speed``.
+    """
+    c = coefficients_at(chi, speed)
+    h = tol / jnp.asarray(speed)
+    c = [c[k] + (k + 1) * h * c[k + 1] for k in range(len(c) - 1)] + [c[-1]]
+    m = len(c) - 1
+    top = c[m]
+    descending = [ck / top for ck in c[::-1]]
+    previous, current = descending[0::2], descending[1::2]
+    stable = current[0] > 0
+    for _ in range(m - 1):
+        ratio = previous[0] / current[0]
+        row = [
+            previous[j + 1] - ratio * (current[j + 1] if j + 1 < len(current) else 0.0)
+            for j in range(len(previous) - 1)
+        ]
+        stable = stable & (row[0] > 0)
+        previous, current = current, row
+    return stable

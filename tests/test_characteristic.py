@@ -1,0 +1,79 @@
+"""Characteristic polynomial and Routh-Hurwitz test, against NumPy's eigenvalues."""
+
+from __future__ import annotations
+
+import itertools
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxflutter as jf
+from jaxflutter.characteristic import characteristic_polynomial, coefficients_at, routh_stable
+from jaxflutter.statespace import QUASI_STEADY, state_matrix_coefficients
+
+DOF_SETS = ["plunge,pitch,camber", "plunge,pitch", "plunge,camber", "pitch,camber", "camber"]
+WAKES = {"jones": jf.JONES, "fit": jf.FIT8, "quasi-steady": QUASI_STEADY}
+
+
+def random_sections(seed: int, n: int, dofs: str):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        yield jf.thin_plate_section(
+            rng.uniform(-0.4, 0.4),
+            rng.uniform(0.02, 0.5),
+            rng.uniform(0.02, 3.0),
+            rng.uniform(0.02, 3.0),
+            dofs=dofs,
+            structural_damping=float(rng.choice([0.0, 0.005])),
+        )
+
+
+@pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS, WAKES)))
+def test_roots_are_the_eigenvalues_over_speed(dofs, wake):
+    """chi(., U) is the characteristic polynomial of A(U) / U (np.poly of NumPy's eigvals)."""
+    lags = WAKES[wake]
+    for section in random_sections(0, 3, dofs):
+        coefficients = state_matrix_coefficients(section, lags)
+        chi = characteristic_polynomial(coefficients, section.n_dof, lags.poles)
+        for speed in (0.3, 1.7, 4.0):
+            expected = np.poly(np.linalg.eigvals(np.asarray(coefficients.at(speed))) / speed)
+            ours = np.asarray(coefficients_at(chi, speed))[::-1]
+            np.testing.assert_allclose(
+                ours / ours[0], expected, rtol=1e-9, atol=1e-11 * np.max(np.abs(expected))
+            )
+
+
+@pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS, WAKES)))
+def test_routh_test_agrees_with_eigenvalues(dofs, wake):
+    """Routh-Hurwitz says stable exactly where NumPy's max Re(eig) < tol (away from |g| < 1e-9)."""
+    lags, tol = WAKES[wake], 1e-10
+    speeds = np.linspace(0.005, 5.0, 200)
+    for section in random_sections(1, 4, dofs):
+        coefficients = state_matrix_coefficients(section, lags)
+        chi = characteristic_polynomial(coefficients, section.n_dof, lags.poles)
+        stable = np.asarray(routh_stable(chi, jnp.asarray(speeds), tol))
+        growth = np.array(
+            [np.linalg.eigvals(np.asarray(coefficients.at(u))).real.max() for u in speeds]
+        )
+        decided = np.abs(growth - tol) > 1e-9
+        np.testing.assert_array_equal(stable[decided], (growth < tol)[decided])
+
+
+def test_routh_test_is_never_stable_on_nan():
+    """Non-finite coefficients never pass as stable."""
+    chi = jnp.full((5, 3), jnp.nan)
+    assert not bool(routh_stable(chi, 1.0, 1e-10))
+
+
+def test_routh_test_on_closed_form_polynomials():
+    """Polynomials with known roots: s^3 + s^2 + 2 s + 24 = (s + 3)(s^2 - 2 s + 8) has
+    roots 1 +- i sqrt(7) (unstable); (s + 0.001)(s + 2)(s + 3) is stable, and unstable for
+    a threshold below its slowest root, Re(s) < -0.002."""
+    # chi[k, 0] = coefficient of sigma^k at any U (no U dependence).
+    unstable = jnp.array([[24.0], [2.0], [1.0], [1.0]])
+    stable = jnp.asarray(np.poly([-0.001, -2.0, -3.0])[::-1, None].copy())
+    assert not bool(routh_stable(unstable, 1.0, 0.0))
+    assert bool(routh_stable(stable, 1.0, 0.0))
+    assert bool(routh_stable(stable, 1.0, 1e-3))
+    assert not bool(routh_stable(stable, 1.0, -2e-3))
