@@ -54,15 +54,24 @@ class _ProgressDisplay:
 
 
 def plot_history(
-    result: SizingResult, v_design: float, margin: float, path: str, *, title: str = ""
+    result: SizingResult,
+    v_design: float,
+    margin: float,
+    path: str,
+    *,
+    constraint: str = "flutter",
+    title: str = "",
 ) -> None:
-    """Draw thickness and mass, and flutter speed, against iteration to ``path`` (PNG).
+    """Draw thickness, mass, flutter speed (or KS constraint) and convergence to ``path``.
 
     Args:
-        result: a single-design :class:`~opt.sizing.SizingResult` of :func:`minimum_mass`.
+        result: a single-design :class:`~opt.sizing.SizingResult` of
+            :func:`~opt.sizing.minimum_mass`.
         v_design: design speed (m/s); margin: flutter margin; the required speed
             ``(1 + margin) v_design`` is drawn as the constraint line.
-        path: output file.
+        path: output PNG file.
+        constraint: ``"flutter"`` or ``"ks"`` (the history then holds the KS
+            constraint instead of per-iteration flutter speeds).
         title: figure title.
     """
     import matplotlib
@@ -81,23 +90,41 @@ def plot_history(
 
     fig, (ax1, ax2, ax3, ax4) = plt.subplots(4, 1, figsize=(7.0, 9.0), sharex=True)
     for j in range(x.shape[1]):
-        label = "thickness" if x.shape[1] == 1 else f"thickness, node {j} (LE to TE)"
+        if x.shape[1] == 1:
+            label = "thickness"
+        else:
+            label = {0: "leading edge", x.shape[1] - 1: "trailing edge"}.get(j, f"node {j}")
         ax1.plot(it, x[:, j], "o-", ms=3, label=label)
     ax1.set_ylabel("thickness (mm)")
     ax1.legend(loc="upper right", fontsize=8)
     ax2.plot(it, mass, "s-", ms=3, color="tab:red")
     ax2.set_ylabel("mass per span (kg/m)")
 
-    shown = np.where(np.isfinite(speed), speed, np.nan)
-    ax3.plot(it, shown, "o-", ms=3, color="tab:blue", label="flutter speed $V_F$")
-    ax3.axhline(v_req, color="k", lw=1.2, label=f"required $(1+{margin:g})V_d$ = {v_req:.4g} m/s")
-    ax3.axhline(v_design, color="gray", lw=1.0, ls=":", label=f"design speed {v_design:g} m/s")
-    ax3.set_ylabel("flutter speed (m/s)")
+    constraints = np.asarray(h.constraint)[valid]
+    if constraint == "ks":
+        ax3.plot(it, constraints[:, 0], "o-", ms=3, label="KS damping constraint $-h/0.01$")
+        ax3.axhline(0.0, color="k", lw=1.2, label="feasible above")
+        vf = float(result.flutter_speed)
+        ax3.set_title(
+            f"final $V_F$ = {vf:.4g} m/s (required {v_req:.4g} m/s)", fontsize=9, loc="left"
+        )
+        ax3.set_ylabel("KS constraint")
+        ax3.set_yscale("symlog", linthresh=1e-3)
+        label_c = "|KS constraint|"
+    else:
+        shown = np.where(np.isfinite(speed), speed, np.nan)
+        ax3.plot(it, shown, "o-", ms=3, color="tab:blue", label="flutter speed $V_F$")
+        ax3.axhline(
+            v_req, color="k", lw=1.2, label=f"required $(1+{margin:g})V_d$ = {v_req:.4g} m/s"
+        )
+        ax3.axhline(v_design, color="gray", lw=1.0, ls=":", label=f"design speed {v_design:g} m/s")
+        ax3.set_ylabel("flutter speed (m/s)")
+        label_c = "|constraint| $|V_F/V_{req}-1|$"
     ax3.legend(loc="upper right", fontsize=8)
 
-    c = np.abs(np.asarray(h.constraint)[valid][:, 0])
+    c = np.abs(constraints[:, 0])
     kkt = np.asarray(h.stationarity)[valid]
-    ax4.semilogy(it, np.maximum(c, 1e-17), "o-", ms=3, label="|constraint| $|V_F/V_{req}-1|$")
+    ax4.semilogy(it, np.maximum(c, 1e-17), "o-", ms=3, label=label_c)
     ax4.semilogy(it, np.maximum(kkt, 1e-17), "s-", ms=3, label="KKT stationarity")
     ax4.set_ylabel("convergence")
     ax4.set_xlabel("iteration (dashed: multiplier updates)")
@@ -190,7 +217,7 @@ def run(args: argparse.Namespace) -> int:
         "aero": args.aero,
     }
     if args.plot:
-        plot_history(result, args.vdesign, args.margin, args.plot)
+        plot_history(result, args.vdesign, args.margin, args.plot, constraint=args.constraint)
     if args.json:
         print(json.dumps(out, allow_nan=False))
     else:

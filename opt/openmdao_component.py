@@ -207,7 +207,7 @@ def build_sizing_problem(
     constraint: str = "flutter",
     lags: LagApproximation = FIT8,
     vmax_factor: float = 2.1,
-    tol: float = 1e-12,
+    tol: float = 1e-9,
     maxiter: int = 100,
 ) -> om.Problem:
     """The example MDO problem: minimise mass per span over the (uniform) thickness.

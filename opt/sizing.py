@@ -357,10 +357,18 @@ def _augmented_lagrangian_loop(
         return jnp.concatenate([f[None], c]), (objective_phys, speed, flutter_status)
 
     def point_at(z) -> _Point:
-        vals, vjp_fn, (objective_phys, speed, flutter_status) = jax.vjp(
-            values_and_aux, z, has_aux=True
-        )
-        jac = jax.vmap(lambda e: vjp_fn(e)[0])(jnp.eye(n_con + 1, dtype=vals.dtype))
+        if n < n_con + 1:
+            # Fewer variables than outputs: forward mode, a batched JVP per variable
+            # (also a smaller graph to compile than the reverse pass through eig).
+            vals, push, (objective_phys, speed, flutter_status) = jax.linearize(
+                values_and_aux, z, has_aux=True
+            )
+            jac = jax.vmap(push, out_axes=1)(jnp.eye(n, dtype=z.dtype))
+        else:
+            vals, vjp_fn, (objective_phys, speed, flutter_status) = jax.vjp(
+                values_and_aux, z, has_aux=True
+            )
+            jac = jax.vmap(lambda e: vjp_fn(e)[0])(jnp.eye(n_con + 1, dtype=vals.dtype))
         return _Point(z, vals[0], vals[1:], jac, objective_phys, speed, flutter_status)
 
     nan_m = jnp.full((o.max_iterations, n_con), jnp.nan)
@@ -460,10 +468,12 @@ def _augmented_lagrangian_loop(
         last_step = jnp.max(jnp.abs(trial.z - s.base.z))
         no_step = accept & ~first & (last_step <= 1e-3 * o.tolerance)
         inner_done = (stationarity <= inner_tol) | (s.inner + 1 >= o.max_inner) | give_up | no_step
+        # A stall: an inner solve that ended without meeting its tolerance (line search
+        # failures, no step, iteration cap) and without moving. (Near convergence the
+        # inner solves legitimately move less than the tolerance.)
         moved_inner = jnp.max(jnp.abs(z - s.z_inner))
-        stalls = jnp.where(
-            inner_done, jnp.where(moved_inner <= o.tolerance, s.stalls + 1, 0), s.stalls
-        )
+        stuck = inner_done & (stationarity > inner_tol) & (moved_inner <= o.tolerance)
+        stalls = jnp.where(inner_done, jnp.where(stuck, s.stalls + 1, 0), s.stalls)
 
         complementarity = jnp.max(lam_hat * jnp.maximum(base.c, 0.0))
         kkt = (
@@ -767,7 +777,8 @@ def maximum_margin(
         :class:`SizingResult` with ``objective`` the margin ``V_F / V_design - 1``
         (``V_F`` capped at ``vmax``), no constraints. Stationarity is the projected
         gradient of ``-V_F / V_design`` in scaled variables; a maximum at a kink of
-        ``V_F`` (two mechanisms with equal speeds) may end as ``MAX_ITERATIONS`` near it.
+        ``V_F`` (two mechanisms with equal speeds, no vanishing gradient) ends as
+        ``STALLED`` at the kink.
     """
     if variables is None:
         variables = {"camber_stiffness_factor": (0.5, 4.0)}

@@ -93,7 +93,9 @@ def test_speed_in_metres_per_second(rib):
     """V = U b omega_alpha for flutter and divergence; mass per span in kg/m."""
     r = design_flutter(rib, FIT8, 100.0, OPTIONS)
     scale = float(design_properties(rib).speed_scale)
-    u = flutter_speed(to_section(rib), FIT8, 100.0 / scale, OPTIONS)
+    # (vmax as design_flutter forms it, so the compiled solve is reused)
+    vmax = jnp.asarray(100.0, float) / design_properties(rib).speed_scale
+    u = flutter_speed(to_section(rib), FIT8, vmax, OPTIONS)
     assert float(r.speed) == pytest.approx(float(u.speed) * scale, rel=1e-12)
     assert float(r.frequency) == pytest.approx(
         float(u.frequency) * float(design_properties(rib).pitch_frequency) / (2 * math.pi)

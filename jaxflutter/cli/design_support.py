@@ -13,7 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from ..design import design_divergence_speed, design_summary, read_design_file, to_section
+from ..design import (
+    design_divergence_speed,
+    design_flutter,
+    design_summary,
+    read_design_file,
+    to_section,
+)
 from ..flutter import Kind, Status
 
 
@@ -60,13 +66,17 @@ def flutter_from_design(
         raise ValueError(f"--vmax must be a speed in m/s > 0 with --design, got {vmax_ms!r}")
     if method == "statespace" and aero == "exact":
         raise ValueError("--aero exact needs --method vg or pk (the state space uses lag fits)")
+    from ._common import lags_from_name
     from .flutter import solve
 
     design = read_design_file(path).design
     summary = design_summary(design)
     scale = summary["speed_scale_ms"]
     section = to_section(design)
-    result = solve(section, method, aero, float(vmax_ms) / scale)
+    if method == "statespace":
+        result = design_flutter(design, lags_from_name(aero), float(vmax_ms)).result
+    else:
+        result = solve(section, method, aero, float(vmax_ms) / scale)
     kind = Kind(int(result.kind)).name.lower()
     status = Status(int(result.status)).name.lower()
     speed = _value(result.speed)
