@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Bool, Float
+from jaxtyping import Array, ArrayLike, Bool, Complex, Float
 
 from .statespace import StateMatrixCoefficients
 
@@ -167,6 +167,30 @@ def coefficients_at(chi: Float[Array, "m1 q"], speed: ArrayLike) -> list[Array]:
     return [values[k] for k in range(chi.shape[0])]
 
 
+def _shifted(chi: Array, speed: ArrayLike, tol: float) -> list[Array]:
+    """Coefficients of ``chi(sigma + tol / U, U)`` in ``sigma``, to first order in the shift."""
+    c = coefficients_at(chi, speed)
+    h = tol / jnp.asarray(speed)
+    return [c[k] + (k + 1) * h * c[k + 1] for k in range(len(c) - 1)] + [c[-1]]
+
+
+def _routh_column(c: list[Array]) -> list[Array]:
+    """First column of the Routh array of ``sum c_k s^k`` (leading coefficient scaled to 1)."""
+    m = len(c) - 1
+    descending = [ck / c[m] for ck in c[::-1]]
+    previous, current = descending[0::2], descending[1::2]
+    first_column = [previous[0], current[0]]
+    for _ in range(m - 1):
+        ratio = previous[0] / current[0]
+        row = [
+            previous[j + 1] - ratio * (current[j + 1] if j + 1 < len(current) else 0.0)
+            for j in range(len(previous) - 1)
+        ]
+        first_column.append(row[0])
+        previous, current = current, row
+    return first_column
+
+
 def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Bool[Array, ...]:
     """Routh-Hurwitz test: every eigenvalue of ``A(U)`` has ``Re lambda < tol``.
 
@@ -181,20 +205,50 @@ def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Boo
     of the Routh array is positive; NaN compares False, so non-finite input is
     never stable. Returns a boolean array of the shape of ``speed``.
     """
-    c = coefficients_at(chi, speed)
-    h = tol / jnp.asarray(speed)
-    c = [c[k] + (k + 1) * h * c[k + 1] for k in range(len(c) - 1)] + [c[-1]]
-    m = len(c) - 1
-    top = c[m]
-    descending = [ck / top for ck in c[::-1]]
-    previous, current = descending[0::2], descending[1::2]
-    stable = current[0] > 0
-    for _ in range(m - 1):
-        ratio = previous[0] / current[0]
-        row = [
-            previous[j + 1] - ratio * (current[j + 1] if j + 1 < len(current) else 0.0)
-            for j in range(len(previous) - 1)
-        ]
-        stable = stable & (row[0] > 0)
-        previous, current = current, row
+    first_column = _routh_column(_shifted(chi, speed, tol))
+    stable = first_column[1] > 0
+    for entry in first_column[2:]:
+        stable = stable & (entry > 0)
     return stable
+
+
+def crossing_eigenvalue_estimate(
+    chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float
+) -> Complex[Array, ""]:
+    """The eigenvalue of ``A(U)`` on the line ``Re lambda = tol``, at a speed next to a crossing.
+
+    With ``p`` the polynomial shifted to that line, ``p(i y) = R(y^2) + i y
+    Q(y^2)`` with real polynomials ``R`` and ``Q``, and a root on the line
+    makes ``y^2`` a common root of both. The candidates are ``y = 0`` (a real
+    root crossing) and the square roots of the real positive roots of ``Q``
+    (eigenvalues of its companion matrix, of size about ``m / 2``); the one a
+    Newton correction ``|p / p'|`` puts nearest a root of ``p`` wins. (The
+    Routh array's auxiliary polynomial would give the pair directly, but slow
+    lag roots near the origin make its last rows round-off.) Returns
+    ``tol + i U y`` for one speed (a scalar), accurate to first order in the
+    distance from the crossing: the shift for an inverse iteration.
+    """
+    c = jnp.stack(_shifted(chi, speed, tol))
+    m = c.shape[0] - 1
+    even = c[0::2] * (-1.0) ** np.arange(m // 2 + 1)
+    odd = c[1::2] * (-1.0) ** np.arange((m + 1) // 2)
+    z = _polynomial_roots(odd if odd.shape[0] > 1 else even)
+    real_positive = (jnp.abs(jnp.imag(z)) <= 1e-6 * jnp.abs(z)) & (jnp.real(z) > 0)
+    sigma = jnp.concatenate(
+        [jnp.zeros(1, complex), 1j * jnp.sqrt(jnp.where(real_positive, jnp.real(z), 0.0))]
+    )
+    powers = sigma[:, None] ** np.arange(m + 1)
+    p = powers @ c.astype(complex)
+    dp = powers[:, :-1] @ (c[1:] * np.arange(1, m + 1)).astype(complex)
+    distance = jnp.abs(p / jnp.where(dp != 0, dp, 1.0))
+    distance = jnp.where(jnp.concatenate([jnp.ones(1, bool), real_positive]), distance, jnp.inf)
+    return tol + jnp.asarray(speed) * sigma[jnp.argmin(distance)]
+
+
+def _polynomial_roots(coefficients: Array) -> Complex[Array, " d"]:
+    """Roots of the polynomial with ascending ``coefficients`` (its companion's eigenvalues)."""
+    degree = coefficients.shape[0] - 1
+    companion = jnp.zeros((degree, degree), coefficients.dtype)
+    companion = companion.at[1:, :-1].set(jnp.eye(degree - 1, dtype=coefficients.dtype))
+    companion = companion.at[:, -1].set(-coefficients[:-1] / coefficients[-1])
+    return jnp.linalg.eigvals(companion).astype(complex)

@@ -35,11 +35,4 @@ def divergence_speed(section: Section) -> Array:
     Returns:
         Scalar; ``+inf`` when no real positive ``mu`` exists.
     """
-    mu = jnp.linalg.eigvals(
-        jnp.linalg.solve(stiffness_matrix(section), static_aero_stiffness(section))
-    )
-    real = jnp.abs(jnp.imag(mu)) <= 1e-9 * jnp.maximum(jnp.abs(mu), 1e-300)
-    candidate = jnp.where(real & (jnp.real(mu) > 0), jnp.real(mu), 0.0)
-    mu_max = jnp.max(candidate)
-    safe = jnp.where(mu_max > 0, mu_max, 1.0)
-    return jnp.where(mu_max > 0, 1.0 / jnp.sqrt(safe), jnp.inf)
+    return divergence_speeds(section)[0]

@@ -36,14 +36,20 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float, Int
 
-from .characteristic import characteristic_polynomial, routh_stable
+from .characteristic import (
+    characteristic_polynomial,
+    crossing_eigenvalue_estimate,
+    routh_stable,
+)
 from .divergence import divergence_speeds
 from .lags import LagApproximation
 from .section import Section
 from .statespace import (
     StateMatrixCoefficients,
+    dominant_eigenpair,
     dominant_eigenvalue,
     dominant_index,
+    left_eigenvectors,
     state_matrix,
     state_matrix_coefficients,
 )
@@ -83,6 +89,9 @@ class SolverOptions(NamedTuple):
             root; ``"eig"``: an eig per grid speed, ``n_bisect`` bisections
             and ``n_newton`` eig-based Newton steps (the reference method).
         n_polish: bisections of the grid bracket on the Routh test (``"polynomial"``).
+        confirm: how the ``"polynomial"`` bracketing gets the critical eigenvalue at
+            the root: ``"inverse"`` (default: inverse iteration shifted by the
+            Routh array's estimate, no eig) or ``"eig"`` (one eigen-decomposition).
     """
 
     n_grid: int = 40
@@ -93,6 +102,7 @@ class SolverOptions(NamedTuple):
     frequency_tolerance: float = 1e-7
     bracket: str = "polynomial"
     n_polish: int = 36
+    confirm: str = "inverse"
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -132,11 +142,9 @@ def _mode_and_slope(
 ) -> tuple[Array, Array]:
     """Normalised critical mode and ``d(max Re lambda)/dU``, from one eigen-decomposition."""
     speed = jax.lax.stop_gradient(speed)
-    values, vectors = jnp.linalg.eig(coefficients.at(speed))
-    i = dominant_index(values)
-    left = jnp.linalg.solve(vectors.T, jax.nn.one_hot(i, values.shape[0], dtype=vectors.dtype))
-    slope = left @ (coefficients.derivative(speed).astype(vectors.dtype) @ vectors[:, i])
-    return normalise_mode(section, vectors[: section.n_dof, i]), jnp.real(slope)
+    _, left, right = dominant_eigenpair(coefficients.at(speed))
+    slope = left @ (coefficients.derivative(speed).astype(right.dtype) @ right)
+    return normalise_mode(section, right[: section.n_dof]), jnp.real(slope)
 
 
 def _eigen_steps(
@@ -155,18 +163,14 @@ def _eigen_steps(
     """
     values, vectors = jnp.linalg.eig(coefficients.at(speed))
     derivative = coefficients.derivative(speed).astype(vectors.dtype)
-    eye = jnp.eye(values.shape[0], dtype=vectors.dtype)
-
-    def newton_step(i):
-        left = jnp.linalg.solve(vectors.T, eye[i])
-        slope = jnp.real(left @ (derivative @ vectors[:, i]))
-        residual = jnp.real(values[i]) - tol
-        return speed - residual / jnp.where(slope != 0.0, slope, jnp.nan)
-
     tracked = jnp.argmax(jnp.abs(jnp.conj(target) @ vectors))
     dominant = dominant_index(values)
-    g = jnp.real(values[dominant]) - tol
-    return g, newton_step(tracked), newton_step(dominant), vectors[:, tracked]
+    indices = jnp.stack([tracked, dominant])
+    lefts = left_eigenvectors(vectors, indices)
+    slopes = jnp.real(jnp.einsum("km,mn,nk->k", lefts, derivative, vectors[:, indices]))
+    residuals = jnp.real(values[indices]) - tol
+    steps = speed - residuals / jnp.where(slopes != 0.0, slopes, jnp.nan)
+    return residuals[1], steps[0], steps[1], vectors[:, tracked]
 
 
 def _bracket_and_refine(
@@ -295,17 +299,40 @@ def _serialised(value, *after):
 def _eigen_confirm(
     coefficients: StateMatrixCoefficients, speed: Array
 ) -> tuple[Array, Array, Array, Array]:
-    """Dominant eigenvalue of ``A(U)``, ``dlambda/dU`` and its left and right eigenvectors.
+    """Dominant eigenvalue of ``A(U)``, ``dlambda/dU = u^T A'(U) v``, left ``u`` and right ``v``."""
+    value, left, right = dominant_eigenpair(coefficients.at(speed))
+    d_lambda = left @ (coefficients.derivative(speed).astype(right.dtype) @ right)
+    return value, d_lambda, left, right
 
-    One eigen-decomposition; the left eigenvector ``u`` solves ``V^T u = e_i``,
-    so that ``u^T v = 1`` and ``dlambda/dU = u^T A'(U) v``.
+
+def _inverse_iteration_confirm(
+    coefficients: StateMatrixCoefficients, chi: Array, speed: Array, tol: float
+) -> tuple[Array, Array, Array, Array]:
+    """As :func:`_eigen_confirm` at a speed next to a crossing, by inverse iteration (no eig).
+
+    The shift ``mu`` is the eigenvalue on the line ``Re lambda = tol`` that the
+    Routh array gives (:func:`~jaxflutter.characteristic.crossing_eigenvalue_estimate`);
+    two steps of inverse iteration with one complex LU of ``A(U) - mu I`` give
+    the right and left eigenvectors, the two-sided Rayleigh quotient the
+    eigenvalue, and ``u^T A'(U) v`` its speed derivative. Matmuls and
+    triangular solves only, so it vectorises on any device.
     """
-    values, vectors = jnp.linalg.eig(coefficients.at(speed))
-    i = dominant_index(values)
-    right = vectors[:, i]
-    left = jnp.linalg.solve(vectors.T, jax.nn.one_hot(i, values.shape[0], dtype=vectors.dtype))
-    d_lambda = left @ (coefficients.derivative(speed).astype(vectors.dtype) @ right)
-    return values[i], d_lambda, left, right
+    mu = crossing_eigenvalue_estimate(chi, speed, tol)
+    matrix, mu = _serialised((coefficients.at(speed).astype(complex), mu), chi)
+    n = matrix.shape[0]
+    factors = jax.scipy.linalg.lu_factor(matrix - mu * jnp.eye(n, dtype=complex))
+    right = left = jnp.ones(n, complex)
+    for _ in range(2):
+        right = jax.scipy.linalg.lu_solve(factors, right)
+        right = right / jnp.linalg.norm(right)
+        left = _serialised(left, right)
+        left = jax.scipy.linalg.lu_solve(factors, left, trans=1)
+        left = left / jnp.linalg.norm(left)
+        right = _serialised(right, left)
+    left = left / (left @ right)
+    value = left @ (matrix @ right)
+    d_lambda = left @ (coefficients.derivative(speed).astype(complex) @ right)
+    return value, d_lambda, left, right
 
 
 #: Growth rate treated as round-off when deciding "unstable from rest".
@@ -368,7 +395,10 @@ def _polynomial_bracket_and_refine(
     lo, hi = jax.lax.fori_loop(0, options.n_polish, bisect, (grid_lo, grid_hi))
     active = found & ~unbracketed
     x = jnp.where(active, hi, jnp.where(unbracketed, grid_lo, vmax))
-    value, d_lambda, left, right = _eigen_confirm(coefficients, _serialised(x, chi))
+    if options.confirm == "inverse":
+        value, d_lambda, left, right = _inverse_iteration_confirm(coefficients, chi, x, tol)
+    else:
+        value, d_lambda, left, right = _eigen_confirm(coefficients, _serialised(x, chi))
     g, slope = jnp.real(value) - tol, jnp.real(d_lambda)
     step = -g / jnp.where(slope != 0, slope, 1.0)
     scale = jnp.maximum(x, options.speed_tolerance)
@@ -429,6 +459,8 @@ def _onset(
     """``(speed, status, held)``; ``held`` is the eigen-data of the polynomial path (or None)."""
     if options.bracket not in ("polynomial", "eig"):
         raise ValueError(f"bracket must be 'polynomial' or 'eig', got {options.bracket!r}")
+    if options.confirm not in ("inverse", "eig"):
+        raise ValueError(f"confirm must be 'inverse' or 'eig', got {options.confirm!r}")
     coefficients = state_matrix_coefficients(section, lags)
 
     def g(speed):
@@ -499,10 +531,13 @@ def onset_speed(
 def normalise_mode(section: Section, vector: Complex[Array, " n"]) -> Complex[Array, " n"]:
     """Scale a mode so camber (if active) or else its largest component is ``1 + 0j``."""
     if section.has("camber"):
-        ref = vector[section.dofs.index("camber")]
+        index = jnp.asarray(section.dofs.index("camber"))
     else:
-        ref = vector[jnp.argmax(jnp.abs(vector))]
-    return vector / jnp.where(ref == 0, 1.0, ref)
+        index = jnp.argmax(jnp.abs(vector))
+    ref = vector[index]
+    scaled = vector / jnp.where(ref == 0, 1.0, ref)
+    # Exactly 1 + 0j (complex division leaves ~1e-17 in the phase).
+    return jnp.where((jnp.arange(vector.shape[-1]) == index) & (ref != 0), 1.0 + 0j, scaled)
 
 
 def critical_eigenvalue(

@@ -146,14 +146,36 @@ def dominant_eigenvalue(matrix: Float[Array, "m m"]) -> Complex[Array, ""]:
     return values[dominant_index(values)]
 
 
+def left_eigenvectors(
+    vectors: Complex[Array, "m m"], indices: Int[Array, " k"]
+) -> Complex[Array, "k m"]:
+    """Rows ``indices`` of ``V^{-1}``: left eigenvectors ``u_i`` with ``u_i^T v_i = 1``.
+
+    One linear solve for all of them: jaxlib's batched CPU LAPACK kernels can
+    deadlock when two of them run at once on a small thread pool (seen on 2
+    cores), so a solve never has an independent twin in this package.
+    """
+    unit = jax.nn.one_hot(indices, vectors.shape[0], dtype=vectors.dtype)
+    return jnp.linalg.solve(vectors.T, unit.T).T
+
+
+def dominant_eigenpair(
+    matrix: Float[Array, "m m"],
+) -> tuple[Complex[Array, ""], Complex[Array, " m"], Complex[Array, " m"]]:
+    """Dominant eigenvalue (as :func:`dominant_eigenvalue`), left and right eigenvectors.
+
+    One eigen-decomposition; ``u^T v = 1``, so ``dlambda = u^T dA v``.
+    """
+    values, vectors = jnp.linalg.eig(matrix)
+    i = dominant_index(values)
+    return values[i], left_eigenvectors(vectors, i[None])[0], vectors[:, i]
+
+
 @dominant_eigenvalue.defjvp
 def _dominant_eigenvalue_jvp(primals, tangents):
     (matrix,), (d_matrix,) = primals, tangents
-    values, vectors = jnp.linalg.eig(matrix)
-    i = dominant_index(values)
-    right = vectors[:, i]
-    left = jnp.linalg.solve(vectors.T, jax.nn.one_hot(i, values.shape[0], dtype=vectors.dtype))
-    return values[i], left @ (d_matrix.astype(vectors.dtype) @ right)
+    value, left, right = dominant_eigenpair(matrix)
+    return value, left @ (d_matrix.astype(right.dtype) @ right)
 
 
 def max_growth_rate(section: Section, speed: ArrayLike, lags: LagApproximation) -> Array:

@@ -76,6 +76,7 @@ from .matrices import (
 )
 from .onset import flutter_then_divergence
 from .section import Section
+from .statespace import left_eigenvectors
 from .theodorsen import theodorsen
 
 __all__ = [
@@ -324,9 +325,9 @@ def _root_eigenvalue(matrix: Array, lam: Array, vec: Array) -> Array:
 def _root_eigenvalue_jvp(primals, tangents):
     matrix, lam, vec = primals
     d_matrix, _, _ = tangents
-    values, vectors = jnp.linalg.eig(matrix)
+    _, vectors = jnp.linalg.eig(matrix)
     i = _pick_mode(vectors, vec)
-    left = jnp.linalg.solve(vectors.T, jax.nn.one_hot(i, values.shape[0], dtype=vectors.dtype))
+    left = left_eigenvectors(vectors, i[None])[0]
     return lam, left @ (d_matrix.astype(vectors.dtype) @ vectors[:, i])
 
 

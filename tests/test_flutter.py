@@ -178,8 +178,9 @@ def test_forward_reverse_and_vmap_grad_agree():
 
 @pytest.mark.parametrize("lags", [jf.JONES, FIT8], ids=["jones", "fit"])
 def test_routh_bracketing_equals_eig_bracketing(lags):
-    """The Routh-Hurwitz bracketing (default) and the eig-grid bracketing agree on random
-    3-dof sections: same kind and status everywhere, speeds within 1e-8 where converged."""
+    """The Routh-Hurwitz bracketing with its inverse-iteration confirmation (default) and the
+    eig-grid bracketing agree on random 3-dof sections: same kind everywhere; speed, frequency,
+    mode and growth slope where both converge; the dense NumPy onset where only one does."""
     rng = np.random.default_rng(7)
     n = 300
     batch = jf.thin_plate_section(
@@ -205,6 +206,12 @@ def test_routh_bracketing_equals_eig_bracketing(lags):
     )
     np.testing.assert_allclose(
         np.asarray(routh.frequency)[both], np.asarray(eig.frequency)[both], rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        np.asarray(routh.eigenvector)[both], np.asarray(eig.eigenvector)[both], atol=1e-6
+    )
+    np.testing.assert_allclose(
+        np.asarray(routh.growth_slope)[both], np.asarray(eig.growth_slope)[both], rtol=1e-6
     )
     # Where only one converged, its speed is the dense NumPy + brentq onset.
     for i in np.flatnonzero(routh_ok != eig_ok):

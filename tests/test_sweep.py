@@ -44,15 +44,13 @@ SHARDED = textwrap.dedent(
 )
 
 
-@pytest.mark.skip(
-    reason="fails on the 2-core CI machine with 2 fake CPU devices (see issue 4's note); "
-    "sharding is unverified until this passes"
-)
 def test_sharded_over_two_devices_equals_one_device():
+    """Two fake CPU devices (a subprocess, since the device count is fixed at JAX start-up)
+    give the one-device surface exactly; the timeout turns a hang into a failure."""
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
     code = SHARDED.format(wz=WZ.tolist(), wd=WD.tolist())
     proc = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     sharded = json.loads(proc.stdout.strip().splitlines()[-1])
