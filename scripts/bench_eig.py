@@ -11,6 +11,7 @@ import time
 
 import jax
 import numpy as np
+from timing import median_seconds
 
 import jaxflutter as jf
 
@@ -32,14 +33,10 @@ def main(n: int = 100_000, repeats: int = 5) -> None:
         t0 = time.perf_counter()
         jax.block_until_ready(fun(sections, speeds))
         compile_time = time.perf_counter() - t0
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            jax.block_until_ready(fun(sections, speeds))
-            times.append(time.perf_counter() - t0)
+        median = median_seconds(lambda fun=fun: fun(sections, speeds), repeats)
         size = 6 + lags.n_lag
         print(
-            f"  {name:5s} ({size}x{size}): median {np.median(times) / n * 1e6:6.2f} us per pair "
+            f"  {name:5s} ({size}x{size}): median {median / n * 1e6:6.2f} us per pair "
             f"(first call incl. compilation {compile_time:.1f} s)"
         )
 

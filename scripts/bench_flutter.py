@@ -11,22 +11,12 @@ Usage: python scripts/bench_flutter.py [--repeats N]
 from __future__ import annotations
 
 import argparse
-import time
 
 import jax
 import numpy as np
+from timing import median_seconds
 
 import jaxflutter as jf
-
-
-def median_time(fun, *args, repeats: int) -> float:
-    jax.block_until_ready(fun(*args))
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fun(*args))
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def main() -> None:
@@ -48,14 +38,15 @@ def main() -> None:
                 return jf.flutter_speed(s, lags, options=options).speed
 
             value_and_grad = jax.jit(jax.value_and_grad(speed))
-            single = median_time(value_and_grad, section, repeats=10 * args.repeats)
+            jax.block_until_ready(value_and_grad(section))  # compile
+            single = median_seconds(lambda f=value_and_grad: f(section), 10 * args.repeats)
             batched = jax.jit(
                 jax.vmap(
                     lambda s, lags=lags, options=options: jf.flutter_speed(s, lags, options=options)
                 )
             )
-            per_section[bracket] = median_time(batched, batch, repeats=args.repeats) / n
-            status = np.asarray(batched(batch).status)
+            status = np.asarray(batched(batch).status)  # compile
+            per_section[bracket] = median_seconds(lambda f=batched: f(batch), args.repeats) / n
             print(
                 f"{name:5s} {bracket:10s}: speed + full gradient {single * 1e3:.2f} ms "
                 f"(target <= 2 ms); vmap over {n} sections "

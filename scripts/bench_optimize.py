@@ -26,18 +26,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from timing import wall_times  # noqa: E402
+
 from jaxflutter.design import read_design_file  # noqa: E402
 from jaxflutter.lags import LAG_APPROXIMATIONS  # noqa: E402
 from opt.sizing import OptStatus, batch_designs, minimum_mass, minimum_mass_batch  # noqa: E402
-
-
-def _timed(fn, repeats: int) -> list[float]:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - start)
-    return times
 
 
 def _summary(times: list[float]) -> str:
@@ -69,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     r = jax.block_until_ready(single(design, args.vdesign, args.margin))
     print(f"single sizing: compile + first run {time.perf_counter() - start:.2f} s")
-    times = _timed(lambda: single(design, args.vdesign, args.margin), args.repeats)
+    times = wall_times(lambda: single(design, args.vdesign, args.margin), args.repeats)
     print(
         f"single sizing: {_summary(times)}; status {OptStatus(int(r.status)).name}, "
         f"{int(r.iterations)} iterations, {int(r.evaluations)} flutter solves, "
@@ -97,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         f"batch of {size} ({n_rho} air densities x {n_a} elastic axes): compile + first run "
         f"{time.perf_counter() - start:.2f} s"
     )
-    times = _timed(batch, args.batch_repeats)
+    times = wall_times(batch, args.batch_repeats)
     status = np.asarray(rb.status)
     counts = {OptStatus(s).name: int(np.sum(status == s)) for s in np.unique(status)}
     iterations = np.asarray(rb.evaluations)

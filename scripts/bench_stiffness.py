@@ -12,21 +12,12 @@ value. Prints medians of repeats and the converged value against ``16/3``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
+from timing import median_seconds
 
 from jaxflutter.structure import plate
-
-
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -40,14 +31,14 @@ def main() -> None:
     curve = plate.camber_stiffness_curve(aspect, args.nu)
     print(f"first call (compilation included): {time.perf_counter() - t0:.2f} s")
 
-    t_curve = _median_time(lambda: plate.camber_stiffness_curve(aspect, args.nu), args.repeats)
+    t_curve = median_seconds(lambda: plate.camber_stiffness_curve(aspect, args.nu), args.repeats)
     print(
         f"Fig. 3 curve, {aspect.size} aspect ratios 1..20, nu = {args.nu:g}: "
         f"median {t_curve:.3f} s over {args.repeats} runs (target <= 60 s)"
     )
 
     conv_ar = plate.CONVERGENCE_ASPECT_RATIOS
-    t_conv = _median_time(lambda: plate.camber_stiffness_curve(conv_ar, args.nu), args.repeats)
+    t_conv = median_seconds(lambda: plate.camber_stiffness_curve(conv_ar, args.nu), args.repeats)
     converged = plate.converged_camber_stiffness(args.nu)
     limits = plate.camber_stiffness_limits(args.nu)
     print(f"convergence sweep, aspect ratios {conv_ar}: median {t_conv:.3f} s")

@@ -12,21 +12,12 @@ the worst VLM-vs-analytic relative error of the curve.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
+from timing import median_seconds
 
 import jaxflutter.vlm as vlm
-
-
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -39,12 +30,12 @@ def main() -> None:
     print(f"first call (compilation included): {time.perf_counter() - t0:.2f} s")
 
     for k in (2.0, 0.05):
-        med = _median_time(lambda k=k: vlm.transfer_function("camber", k), args.repeats)
+        med = median_seconds(lambda k=k: vlm.transfer_function("camber", k), args.repeats)
         print(f"one converged point, camber, k = {k:g}: median {med:.3f} s (target <= 5 s)")
 
     ks = np.linspace(0.05, 2.0, 20)
     vlm.transfer_function("camber", ks)  # compiles the analytic side for this shape of k
-    med = _median_time(lambda: vlm.transfer_function("camber", ks), max(1, args.repeats // 2))
+    med = median_seconds(lambda: vlm.transfer_function("camber", ks), max(1, args.repeats // 2))
     tf = vlm.transfer_function("camber", ks)
     err = max(
         float(
