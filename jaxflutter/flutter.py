@@ -73,6 +73,30 @@ class Status(enum.IntEnum):
     NON_FINITE = 4  #: NaN or inf in the eigenvalues (bad input under jit)
 
 
+def status_code(
+    finite: ArrayLike, found: ArrayLike, converged: ArrayLike, from_rest: ArrayLike
+) -> Int[Array, ...]:
+    """The :class:`Status` of an onset solve from its flags (booleans of any one shape).
+
+    Non-finite values win; then "unstable from rest" (an onset that is not
+    bracketed from below, found or not); then no crossing; then convergence.
+    Shared by the state-space, V-g and p-k solves.
+    """
+    return jnp.where(
+        ~jnp.asarray(finite),
+        Status.NON_FINITE,
+        jnp.where(
+            from_rest,
+            Status.UNSTABLE_FROM_REST,
+            jnp.where(
+                ~jnp.asarray(found),
+                Status.NO_CROSSING,
+                jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
+            ),
+        ),
+    ).astype(jnp.int32)
+
+
 class SolverOptions(NamedTuple):
     """Static settings of the onset solve (hashable, so they can be ``jit``-static).
 
@@ -496,21 +520,9 @@ def _onset(
     aux = jax.lax.stop_gradient(aux)
     flags, held = aux if options.bracket == "polynomial" else (aux, None)
     found, converged, from_rest, finite = flags > 0.5
-    status = jnp.where(
-        ~finite,
-        Status.NON_FINITE,
-        jnp.where(
-            ~found,
-            Status.NO_CROSSING,
-            jnp.where(
-                from_rest,
-                Status.UNSTABLE_FROM_REST,
-                jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
-            ),
-        ),
-    )
+    status = status_code(finite, found, converged, from_rest)
     speed = jnp.where(found & finite, root, jnp.where(finite, jnp.inf, jnp.nan))
-    return speed, status.astype(jnp.int32), held
+    return speed, status, held
 
 
 def onset_speed(

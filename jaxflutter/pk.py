@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
-from .flutter import FlutterResult, Status, normalise_mode
+from .flutter import FlutterResult, normalise_mode, status_code
 from .matrices import (
     frequency_domain_aero,
     hysteretic_damping_matrix,
@@ -350,19 +350,7 @@ def pk_analysis(
     low = curves.growth_rate[0] > 0
     from_rest = jnp.any(low)
     finite = jnp.all(jnp.isfinite(curves.eigenvalue[0]))
-    status = jnp.where(
-        ~finite,
-        Status.NON_FINITE,
-        jnp.where(
-            ~found,
-            jnp.where(from_rest, Status.UNSTABLE_FROM_REST, Status.NO_CROSSING),
-            jnp.where(
-                from_rest,
-                Status.UNSTABLE_FROM_REST,
-                jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
-            ),
-        ),
-    ).astype(jnp.int32)
+    status = status_code(finite, found, converged, from_rest)
     flutter, result, u_div = flutter_then_divergence(
         section, found, speed, omega, omega / speed, vector, status, slope, vmax
     )

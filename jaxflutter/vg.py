@@ -65,7 +65,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
-from .flutter import FlutterResult, Status, normalise_mode
+from .flutter import FlutterResult, normalise_mode, status_code
 from .lags import LagApproximation, theodorsen_approx
 from .matrices import (
     frequency_domain_aero,
@@ -491,19 +491,7 @@ def vg_analysis(
     low = curves.damping[0] > 0
     from_rest = jnp.any(low)
     finite = jnp.all(jnp.isfinite(curves.eigenvalue[0]))
-    status = jnp.where(
-        ~finite,
-        Status.NON_FINITE,
-        jnp.where(
-            ~found,
-            jnp.where(from_rest, Status.UNSTABLE_FROM_REST, Status.NO_CROSSING),
-            jnp.where(
-                from_rest,
-                Status.UNSTABLE_FROM_REST,
-                jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
-            ),
-        ),
-    ).astype(jnp.int32)
+    status = status_code(finite, found, converged, from_rest)
     flutter, result, u_div = flutter_then_divergence(
         section, found, speed, omega, k_root, vector, status, slope, vmax
     )
