@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.optimize
 import scipy.special
 
 import jaxflutter as jf
+
+#: Every numeric (differentiable) field of a Section, in declaration order.
+SECTION_FIELDS = tuple(
+    f.name for f in dataclasses.fields(jf.Section) if not f.metadata.get("static", False)
+)
 
 
 def theodorsen_scipy(k):

@@ -14,22 +14,7 @@ from jaxflutter.flutter import Kind, Status, flutter_speed, unstable_intervals
 from jaxflutter.lags import FIT8
 from jaxflutter.statespace import QUASI_STEADY, state_matrix
 
-from .conftest import camber_alone_reference
-
-FIELDS = (
-    "a",
-    "kappa",
-    "plunge_frequency_ratio",
-    "camber_frequency_ratio",
-    "x_alpha",
-    "r_alpha2",
-    "r_delta2",
-    "x_delta",
-    "r_alpha_delta",
-    "damping_plunge",
-    "damping_pitch",
-    "damping_camber",
-)
+from .conftest import SECTION_FIELDS, camber_alone_reference
 
 
 def reference_onset(section, lags, vmax, n=1500):
@@ -151,7 +136,7 @@ def test_gradient_matches_central_differences(seed):
     fun = jax.jit(lambda s: flutter_speed(s, FIT8).speed)
     assert np.isfinite(float(fun(s)))
     grads = jax.grad(fun)(s)
-    for field in FIELDS:
+    for field in SECTION_FIELDS:
         fd = _central_difference(fun, s, field)
         assert float(getattr(grads, field)) == pytest.approx(fd, rel=1e-6, abs=1e-9), field
 
@@ -168,7 +153,7 @@ def test_forward_reverse_and_vmap_grad_agree():
         one = jf.thin_plate_section(0.0, 0.2, 1.0, float(wd[i]))
         fwd = jax.jacfwd(speed)(one)
         rev = jax.jacrev(speed)(one)
-        for field in FIELDS:
+        for field in SECTION_FIELDS:
             expected = float(getattr(rev, field))
             assert float(getattr(fwd, field)) == pytest.approx(expected, rel=1e-10, abs=1e-14)
             assert float(getattr(per_section, field)[i]) == pytest.approx(

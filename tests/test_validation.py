@@ -48,6 +48,8 @@ from jaxflutter.section import Section
 from jaxflutter.statespace import QUASI_STEADY
 from jaxflutter.vg import vg_analysis
 
+from .conftest import SECTION_FIELDS
+
 # ---- independent references ----------------------------------------------------------
 
 
@@ -384,21 +386,6 @@ def test_pitch_camber_regions_fig12():
 
 # ---- state-space gradients ----------------------------------------------------------------
 
-FIELDS = (
-    "a",
-    "kappa",
-    "plunge_frequency_ratio",
-    "camber_frequency_ratio",
-    "x_alpha",
-    "r_alpha2",
-    "r_delta2",
-    "x_delta",
-    "r_alpha_delta",
-    "damping_plunge",
-    "damping_pitch",
-    "damping_camber",
-)
-
 
 def _random_sections(n, seed=7):
     """Seeded random 3-dof sections with a clean, converged flutter onset (state space, fit).
@@ -449,7 +436,7 @@ def test_state_space_gradient_matches_central_differences():
     for s in _random_sections(3):
         grad = _GRAD(s)
         u0 = float(_SPEED(s))
-        for field in FIELDS:
+        for field in SECTION_FIELDS:
             x = float(getattr(s, field))
             h = 1e-5 * max(1.0, abs(x))
             fd = (
@@ -468,7 +455,7 @@ def test_state_space_vmap_grad_equals_loop():
     )
     for i, s in enumerate(sections):
         single = _GRAD(s)
-        for field in FIELDS:
+        for field in SECTION_FIELDS:
             assert float(getattr(batched, field)[i]) == pytest.approx(
                 float(getattr(single, field)), rel=1e-10, abs=1e-12
             )
