@@ -197,6 +197,10 @@ def _eigen_steps(
     return residuals[1], steps[0], steps[1], vectors[:, tracked]
 
 
+#: Growth rate treated as round-off when deciding "unstable from rest".
+_ROUND_OFF_GROWTH = 1e-13
+
+
 def _bracket_and_refine(
     coefficients: StateMatrixCoefficients,
     static_divergence: Array,
@@ -298,7 +302,7 @@ def _bracket_and_refine(
     # Unstable from rest: growth is already positive (above round-off) well below
     # the root, i.e. the onset reported is only where growth exceeds `tol`.
     at_rest = jnp.max(jnp.real(jnp.linalg.eigvals(coefficients.at(root / 8.0))))
-    from_rest = found & (first == 0) & (at_rest > 1e-13)
+    from_rest = found & (first == 0) & (at_rest > _ROUND_OFF_GROWTH)
     root = jnp.where(found, root, vmax)
     # custom_root's aux must be float (its JVP gives aux a tangent of its dtype).
     return root, jnp.stack([found, converged, from_rest, finite]).astype(float)
@@ -358,9 +362,6 @@ def _inverse_iteration_confirm(
     d_lambda = left @ (coefficients.derivative(speed).astype(complex) @ right)
     return value, d_lambda, left, right
 
-
-#: Growth rate treated as round-off when deciding "unstable from rest".
-_ROUND_OFF_GROWTH = 1e-13
 
 #: Largest Newton correction (relative) at which the eig confirmation accepts
 #: the Routh bracket; one Newton step from there leaves an error ~1e-16.
