@@ -71,6 +71,8 @@ class Status(enum.IntEnum):
     NOT_CONVERGED = 2  #: bracket found but the refinement did not meet the tolerance
     UNSTABLE_FROM_REST = 3  #: unstable down to U -> 0: speed is where growth exceeds the tolerance
     NON_FINITE = 4  #: NaN or inf in the eigenvalues (bad input under jit)
+    INVALID_INPUT = 5  #: finite but physically invalid parameters (e.g. one lane of a vmap)
+    NOT_CERTIFIED = 6  #: an onset was found, but no lower crossing could be ruled out
 
 
 def status_code(

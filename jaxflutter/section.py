@@ -161,6 +161,56 @@ class Section:
         return self
 
 
+def valid_mask(section: Section) -> jax.Array:
+    """Traced validity of every lane of a (batched) section: a boolean array of its batch shape.
+
+    The same ranges as :meth:`Section.validate`, plus a positive-definite mass
+    matrix over the active dofs, as ``jnp`` comparisons, so that a solver
+    under ``jit``/``vmap`` can give an invalid lane its own status
+    (``Status.INVALID_INPUT``) instead of a plausible number. NaN compares
+    False, so a NaN lane is invalid too.
+    """
+    s = section
+
+    def inside(x, low=-jnp.inf, high=jnp.inf):
+        x = jnp.asarray(x, dtype=float)
+        return jnp.isfinite(x) & (x > low) & (x < high)
+
+    ok = inside(s.a, -1.0, 1.0) & inside(s.kappa, 0.0)
+    if s.has("plunge"):
+        ok = ok & inside(s.plunge_frequency_ratio, 0.0)
+    if s.has("camber"):
+        ok = ok & inside(s.camber_frequency_ratio, 0.0) & inside(s.r_delta2, 0.0)
+    if s.has("pitch"):
+        ok = ok & inside(s.r_alpha2, 0.0)
+    for name in ("x_alpha", "x_delta", "r_alpha_delta"):
+        ok = ok & inside(getattr(s, name))
+    for name in ("damping_plunge", "damping_pitch", "damping_camber"):
+        g = jnp.asarray(getattr(s, name), dtype=float)
+        ok = ok & jnp.isfinite(g) & (g >= 0.0) & (g < 1.0)
+    # Positive-definite mass: leading principal minors of the active block.
+    full = [
+        [1.0, s.x_alpha, s.x_delta],
+        [s.x_alpha, s.r_alpha2, s.r_alpha_delta],
+        [s.x_delta, s.r_alpha_delta, s.r_delta2],
+    ]
+    idx = s.indices
+    m = [[jnp.asarray(full[i][j], dtype=float) for j in idx] for i in idx]
+    n = len(idx)
+    minors = [m[0][0]]
+    if n >= 2:
+        minors.append(m[0][0] * m[1][1] - m[0][1] * m[1][0])
+    if n == 3:
+        minors.append(
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        )
+    for minor in minors:
+        ok = ok & (minor > 0.0)
+    return jnp.broadcast_to(ok, s.batch_shape)
+
+
 def thin_plate_section(
     a: ArrayLike,
     kappa: ArrayLike,
