@@ -5,12 +5,20 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import tempfile
+import warnings
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from jaxflutter.cli import main
+from jaxflutter.cli._common import SECTION_OPTIONS, name_option, print_json, to_json
 
 from .conftest import camber_alone_reference
+
+CAMBER = ["--dofs", "camber", "--kappa", "0.2"]
+DESIGN = str(Path(__file__).resolve().parents[1] / "examples" / "design.toml")
 
 
 def run_cli(capsys, *args):
@@ -88,29 +96,355 @@ def test_flutter_none_in_range_gives_nulls(capsys):
 
 
 @pytest.mark.parametrize(
-    "args, needle",
+    "args, option, needle",
     [
-        (["--kappa", "0", "--wz", "1", "--wd", "1"], "kappa"),
-        (["--kappa", "-0.2", "--wz", "1", "--wd", "1"], "kappa"),
-        (["--kappa", "0.2", "--a", "1.5", "--wz", "1", "--wd", "1"], "a must be"),
-        (["--kappa", "nan", "--wz", "1", "--wd", "1"], "finite"),
-        (["--kappa", "0.2", "--wz", "inf", "--wd", "1"], "finite"),
-        (["--kappa", "0.2", "--wz", "0", "--wd", "1"], "plunge_frequency_ratio"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "-1"], "camber_frequency_ratio"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--ra2", "0"], "r_alpha2"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--rd2", "-1"], "r_delta2"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--dofs", "plunge,twist"], "unknown dof"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--dofs", ""], "at least one"),
-        (["--kappa", "0.2", "--wd", "1"], "--wz"),
-        (["--kappa", "0.2", "--wz", "1"], "--wd"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--vmax", "0"], "--vmax"),
-        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--aero", "exact"], "exact"),
+        (["--kappa", "0", "--wz", "1", "--wd", "1"], "--kappa", "kappa"),
+        (["--kappa", "-0.2", "--wz", "1", "--wd", "1"], "--kappa", "kappa"),
+        (["--kappa", "0.2", "--a", "1.5", "--wz", "1", "--wd", "1"], "--a", "a must be"),
+        (["--kappa", "nan", "--wz", "1", "--wd", "1"], "--kappa", "finite"),
+        (["--kappa", "0.2", "--wz", "inf", "--wd", "1"], "--wz", "finite"),
+        (["--kappa", "0.2", "--wz", "0", "--wd", "1"], "--wz", "plunge_frequency_ratio"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "-1"], "--wd", "camber_frequency_ratio"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--ra2", "0"], "--ra2", "r_alpha2"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--rd2", "-1"], "--rd2", "r_delta2"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--gs", "1"], "--gs", "structural_damping"),
+        (
+            ["--kappa", "0.2", "--wz", "1", "--wd", "1", "--dofs", "plunge,twist"],
+            "--dofs",
+            "unknown dof",
+        ),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--dofs", ""], "--dofs", "at least one"),
+        (["--kappa", "abc", "--wz", "1", "--wd", "1"], "--kappa", "not a number"),
+        (["--kappa", "0.2", "--wd", "1"], "--wz", "required"),
+        (["--kappa", "0.2", "--wz", "1"], "--wd", "required"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--vmax", "0"], "--vmax", "> 0"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--aero", "exact"], "--aero", "exact"),
+        (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--method", "x"], "--method", "choice"),
+        (["--design", "no-such-design.toml"], "--design", "cannot read design file"),
+        (["--design", DESIGN, "--vmax", "-1"], "--vmax", "m/s > 0"),
     ],
 )
-def test_flutter_bad_input_is_one_line_exit_2(capsys, args, needle):
+def test_flutter_bad_input_is_one_line_exit_2(capsys, args, option, needle):
     code, out, err = run_cli(capsys, "flutter", *args)
     assert code == 2 and out == ""
+    assert err.startswith("jaxflutter flutter: error: ")
+    assert err.count("\n") == 1 and option in err and needle in err and "Traceback" not in err
+
+
+def test_overflowing_option_is_named(capsys):
+    """``--wz 1e200`` once overflowed (``wz**2``) deep in the matrices: a traceback."""
+    code, out, err = run_cli(capsys, "flutter", "--wz", "1e200", "--kappa", "0.2", "--wd", "1")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "--wz" in err and "Traceback" not in err
+
+
+# -- JSON: NaN and infinity are null, never an encoder failure ---------------------------
+
+
+def test_to_json_writes_non_finite_values_as_null():
+    nan, inf = float("nan"), float("inf")
+    obj = {
+        "x": nan,
+        "y": [inf, -inf, 1.5],
+        "z": np.float32(nan),
+        "w": complex(2.0, nan),
+        "v": np.array([[1.0, np.nan]]),
+        "t": (np.int64(3), np.bool_(True), None, "s"),
+        "c": np.complex128(1 - 2j),
+    }
+    assert to_json(obj) == {
+        "x": None,
+        "y": [None, None, 1.5],
+        "z": None,
+        "w": [2.0, None],
+        "v": [[1.0, None]],
+        "t": [3, True, None, "s"],
+        "c": [1.0, -2.0],
+    }
+    json.dumps(to_json(obj), allow_nan=False)  # nothing non-finite left
+
+
+def test_to_json_refuses_unknown_objects_as_a_bug():
+    # Not one of the input errors main() turns into one line: a bug keeps its traceback.
+    with pytest.raises(RuntimeError, match="bug"):
+        to_json({"x": object()})
+
+
+def test_print_json_of_nan(capsys):
+    print_json({"speed": float("nan"), "modes": [float("inf")]})
+    assert json.loads(capsys.readouterr().out) == {"speed": None, "modes": [None]}
+
+
+def test_eig_json_where_the_state_matrix_overflows(capsys):
+    """At V* = 1e200 the eigenvalues are NaN: null in JSON, stability unknown, exit 1."""
+    code, out, err = run_cli(
+        capsys, "eig", "--dofs", "camber", "--kappa", "0.2", "--speed", "1e200", "--json"
+    )
+    assert code == 1 and err == ""
+    data = json.loads(out)
+    assert data["eigenvalues"] == [[None, None]] * 10  # 2 structural + 8 lag states
+    assert data["stable"] is None and data["speed"] == 1e200
+
+
+def test_eig_text_where_the_state_matrix_overflows(capsys):
+    code, out, _ = run_cli(capsys, "eig", "--dofs", "camber", "--kappa", "0.2", "--speed", "1e200")
+    assert code == 1
+    assert out.splitlines()[-1] == (
+        "eigenvalues not finite at --speed 1e+200 (overflow): stability unknown"
+    )
+
+
+def test_flutter_json_with_a_nan_mode_shape(capsys, monkeypatch):
+    """A V-g or p-k divergence onset has a NaN eigenvector: it once failed the encoder."""
+    from jaxflutter.cli import flutter as cli_flutter
+
+    real = cli_flutter.solve
+
+    def nan_mode(*args):
+        r = real(*args)
+        return r._replace(eigenvector=r.eigenvector * np.nan, reduced_frequency=np.nan)
+
+    monkeypatch.setattr(cli_flutter, "solve", nan_mode)
+    code, out, err = run_cli(
+        capsys, "flutter", "--dofs", "camber", "--kappa", "0.2", "--wd", "1", "--json"
+    )
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert data["eigenvector"] == {"camber": {"modulus": None, "phase_deg": None}}
+    assert data["reduced_frequency"] is None and data["kind"] == "flutter"
+
+
+# -- the top-level guard ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("error", [OverflowError, FloatingPointError, TypeError, ValueError])
+def test_library_input_errors_are_one_line(capsys, monkeypatch, error):
+    from jaxflutter.cli import eig as cli_eig
+
+    def fails(*args):
+        raise error("went out of range\n  on a second line")
+
+    monkeypatch.setattr(cli_eig, "eigenvalues", fails)
+    code, out, err = run_cli(capsys, "eig", "--dofs", "camber", "--kappa", "0.2", "--speed", "1")
+    assert (code, out) == (2, "")
+    assert err == "jaxflutter eig: error: went out of range on a second line\n"
+
+
+def test_other_exceptions_keep_their_traceback(capsys, monkeypatch):
+    """A bug is not bad input: main() does not swallow it."""
+    from jaxflutter.cli import eig as cli_eig
+
+    def fails(*args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(cli_eig, "eigenvalues", fails)
+    with pytest.raises(RuntimeError, match="a bug"):
+        main(["eig", "--dofs", "camber", "--kappa", "0.2", "--speed", "1"])
+
+
+def test_warnings_are_one_line(capsys, monkeypatch):
+    from jaxflutter.cli import eig as cli_eig
+
+    real = cli_eig.eigenvalues
+
+    def warns(*args):
+        warnings.warn("kappa is unusual\n  (check units)", UserWarning, stacklevel=1)
+        return real(*args)
+
+    monkeypatch.setattr(cli_eig, "eigenvalues", warns)
+    code, _, err = run_cli(capsys, "eig", "--dofs", "camber", "--kappa", "0.2", "--speed", "1")
+    assert code == 0
+    assert err == "jaxflutter eig: warning: kappa is unusual (check units)\n"
+
+
+def test_name_option_puts_the_options_in_front():
+    assert str(name_option(ValueError("x_alpha, r_alpha2: mass"), SECTION_OPTIONS)) == (
+        "--xa, --ra2: x_alpha, r_alpha2: mass"
+    )
+    assert str(name_option(ValueError("a must be in (-1, 1)"), SECTION_OPTIONS)) == (
+        "--a: a must be in (-1, 1)"
+    )
+    # Named already, or no parameter named: unchanged.
+    for text in ("kappa (--kappa) must be > 0", "the mass matrix is singular"):
+        assert str(name_option(ValueError(text), SECTION_OPTIONS)) == text
+
+
+# -- output paths are checked before any work --------------------------------------------
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("the command worked before checking its output path")
+
+
+def _patch_work(monkeypatch, command):
+    """Make the expensive call of ``command`` fail the test if it is reached."""
+    import jaxflutter.paper
+    import jaxflutter.sweep
+    from jaxflutter.cli import flutter, simulate, stiffness, transfer, vg
+
+    targets = {
+        "flutter": [(flutter, "solve")],
+        "vg": [(vg, "_analyse")],
+        "sweep": [(jaxflutter.sweep, "sweep")],
+        "paper": [(jaxflutter.paper, "reproduce")],
+        "stiffness": [
+            (stiffness, "camber_stiffness_curve"),
+            (stiffness, "converged_camber_stiffness"),
+        ],
+        "transfer": [(transfer, "transfer_function")],
+        "simulate": [(simulate, "_flutter_speed")],
+    }
+    for module, name in targets.get(command, []):
+        monkeypatch.setattr(module, name, _no_work)
+
+
+OUTPUTS = [
+    ("flutter", CAMBER, "--plot", "x.png"),
+    ("vg", CAMBER, "--plot", "x.png"),
+    ("sweep", ["--wd", "0.1:1:2", "--wz", "0.5:1:2", "--out", "{tmp}/s.npz"], "--plot", "x.png"),
+    ("sweep", ["--wd", "1"], "--out", "s.npz"),
+    ("stiffness", ["--aspect", "2"], "--plot", "x.png"),
+    ("transfer", ["--k", "0.5"], "--plot", "x.png"),
+    ("simulate", CAMBER, "--plot", "x.png"),
+    ("simulate", CAMBER, "--gif", "x.gif"),
+    ("optimize", ["--design", DESIGN, "--vdesign", "10"], "--plot", "x.png"),
+]
+
+
+@pytest.mark.parametrize("command, base, option, name", OUTPUTS)
+@pytest.mark.parametrize(
+    "where, needle",
+    [
+        ("{tmp}/missing/{name}", "does not exist"),  # a folder that is not there
+        ("{tmp}/file.txt/{name}", "is not a folder"),  # a file where the folder should be
+        ("{tmp}/{name}.bad", "must end in"),  # an extension nothing writes
+        ("{tmp}/noext", "no extension given"),  # matplotlib would append .png silently
+        ("{tmp}/dir{suffix}", "is a folder"),
+    ],
+)
+def test_output_path_checked_before_work(
+    capsys, monkeypatch, tmp_path, command, base, option, name, where, needle
+):
+    _patch_work(monkeypatch, command)
+    (tmp_path / "file.txt").write_text("")
+    suffix = Path(name).suffix
+    (tmp_path / f"dir{suffix}").mkdir()
+    path = where.format(tmp=tmp_path, name=name, suffix=suffix)
+    args = [a.format(tmp=tmp_path) for a in base]
+    code, out, err = run_cli(capsys, command, *args, option, path)
+    assert code == 2 and out == ""
+    assert err.startswith(f"jaxflutter {command}: error: {option} ")
     assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_unwritable_output_folder(capsys, monkeypatch, tmp_path):
+    """As root every folder "is writable" to os.access: the check makes a file to see."""
+    _patch_work(monkeypatch, "flutter")
+
+    def refused(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", refused)
+    code, out, err = run_cli(capsys, "flutter", *CAMBER, "--plot", str(tmp_path / "x.png"))
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "--plot" in err and "cannot write" in err
+
+
+def test_paper_output_folder_checked_before_work(capsys, monkeypatch, tmp_path):
+    _patch_work(monkeypatch, "paper")
+    (tmp_path / "file.txt").write_text("")
+    for path, needle in (
+        (tmp_path / "missing" / "out", "does not exist"),
+        (tmp_path / "file.txt", "is not a folder"),
+    ):
+        code, out, err = run_cli(capsys, "paper", "--out", str(path))
+        assert code == 2 and out == ""
+        assert err.count("\n") == 1 and "--out" in err and needle in err
+
+
+# -- every sub-command: bad values, one line naming the option, exit 2 -------------------
+
+BAD_VALUES = [
+    # (command, arguments, option named)
+    *[
+        (cmd, [*CAMBER, *extra, "--vmax", v], "--vmax")
+        for cmd, extra in (("flutter", []), ("vg", []), ("simulate", ["--speed", "0.5"]))
+        for v in ("0", "-1", "nan", "inf", "abc")
+    ],
+    *[
+        (cmd, [*CAMBER, "--speed", v], "--speed")
+        for cmd in ("eig", "simulate")
+        for v in ("0", "-1")
+    ],
+    ("eig", [*CAMBER, "--speed", "inf"], "--speed"),
+    ("eig", [*CAMBER], "--speed"),  # required
+    ("vg", [*CAMBER, "--compare", ""], "--compare"),
+    ("vg", [*CAMBER, "--compare", "twist"], "--compare"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--vmax", "-1"], "--vmax"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--chunk", "0"], "--chunk"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--a", "0:1:1000000000"], "--a"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--kappa", "-1"], "--kappa"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--wz", "0"], "--wz"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--dofs", "twist"], "--dofs"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--gs", "1"], "--gs"),
+    ("sweep", ["--out", "{tmp}/s.npz", "--wz", "0.5:1:2", "--plot", "{tmp}/x.png"], "--plot"),
+    ("sweep", [], "--out"),  # required
+    ("stiffness", ["--nu", "0.5"], "--nu"),
+    ("stiffness", ["--aspect", "1e6"], "--aspect"),  # the fixed mesh gave K < 0 there
+    ("stiffness", ["--aspect", "1:2:1e9"], "--aspect"),
+    ("stiffness", ["--chord-elements", "100000"], "--chord-elements"),
+    ("stiffness", ["--chord-elements", "3"], "--chord-elements"),
+    ("transfer", ["--k", "1e-300"], "--k"),  # a wake of 1e300 chords: "array too big"
+    ("transfer", ["--k", "50", "--panels", "40"], "--k"),  # under 4 steps a cycle
+    ("transfer", ["--panels", "100000000000"], "--panels"),  # a MemoryError traceback
+    ("transfer", ["--a", "1"], "--a"),
+    ("transfer", ["--mode", "twist"], "--mode"),
+    ("simulate", [*CAMBER, "--speed", "1e300"], "--speed"),  # eigenvalues NaN
+    ("simulate", [*CAMBER, "--speeds", "1,nan"], "--speeds"),
+    ("simulate", [*CAMBER, "--time", "1e-300"], "--time"),  # LAPACK failed in the fit
+    ("simulate", [*CAMBER, "--disturbance", "1e300"], "--disturbance"),  # log|x| overflowed
+    ("simulate", [*CAMBER, "--disturbance", "0"], "--disturbance"),
+    ("simulate", [*CAMBER, "--steps", "5"], "--steps"),
+    ("simulate", [*CAMBER, "--frames", "1"], "--frames"),
+    ("optimize", ["--design", DESIGN, "--vdesign", "-1"], "--vdesign"),
+    ("optimize", ["--design", DESIGN, "--vdesign", "10", "--tolerance", "2"], "--tolerance"),
+    (
+        "optimize",
+        ["--design", DESIGN, "--vdesign", "10", "--max-iterations", "100000000000"],
+        "--max-iterations",
+    ),
+    ("optimize", ["--design", "no-such.toml", "--vdesign", "10"], "--design"),
+]
+
+
+@pytest.mark.parametrize("command, args, option", BAD_VALUES)
+def test_bad_value_is_one_line_exit_2(capsys, tmp_path, command, args, option):
+    args = [a.format(tmp=tmp_path) for a in args]
+    code, out, err = run_cli(capsys, command, *args)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and option in err and "Traceback" not in err
+    assert err.startswith(f"jaxflutter {command}: error: ")
+
+
+def test_unknown_command_is_one_line_exit_2(capsys):
+    code, out, err = run_cli(capsys, "nosuchcommand")
+    assert code == 2 and out == ""
+    assert err.startswith("jaxflutter: error: argument command: invalid choice: 'nosuchcommand'")
+    assert err.count("\n") == 1
+
+
+def test_stiffness_coarse_mesh_is_named(capsys, monkeypatch):
+    """The documented RuntimeError of a mesh too coarse to converge: one line naming it."""
+    from jaxflutter.cli import stiffness
+
+    def coarse(*args, **kwargs):
+        raise RuntimeError("camber stiffness not converged to rtol=1e-06 by aspect ratio 24: []")
+
+    monkeypatch.setattr(stiffness, "converged_camber_stiffness", coarse)
+    monkeypatch.setattr(stiffness, "camber_stiffness_curve", _no_work)
+    code, out, err = run_cli(capsys, "stiffness", "--chord-elements", "4")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "--chord-elements 4" in err and "not converge" in err
 
 
 def test_console_script_exit_status_without_traceback():
@@ -134,5 +468,6 @@ def test_console_script_exit_status_without_traceback():
         text=True,
         timeout=120,
     )
-    assert proc.returncode == 2
-    assert proc.stderr.strip().count("\n") == 0 and "kappa must be in (0, inf)" in proc.stderr
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith("jaxflutter eig: error: --kappa: kappa must be in ")
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr

@@ -66,7 +66,7 @@ def test_sweep_command_writes_npz(tmp_path, capsys):
     code = main(
         ["sweep", "--wd", "0.1:1.5:3", "--wz", "0.5:1:2", "--out", str(out), "--plot", str(png)]
     )
-    assert code in (0, 1)
+    assert code == 0  # every point of this grid converges (exit 1 would flag one that did not)
     data = np.load(out)
     assert data["speed"].shape == (2, 3) and data["kind"].shape == (2, 3)
     np.testing.assert_allclose(data["wd"], [0.1, 0.8, 1.5])
@@ -78,8 +78,8 @@ def test_sweep_command_writes_npz(tmp_path, capsys):
     [
         (["--wd", "0.1:2"], "--wd must be"),
         (["--wz", "a:b:3"], "--wz must be"),
-        (["--kappa", "-1"], "kappa"),
-        (["--wd", "0:1:3"], "camber_frequency_ratio"),
+        (["--kappa", "-1"], "--kappa: kappa"),
+        (["--wd", "0:1:3"], "--wd: camber_frequency_ratio"),
         (["--vmax", "-1"], "--vmax"),
     ],
 )
@@ -87,3 +87,18 @@ def test_sweep_bad_input(tmp_path, capsys, args, needle):
     code = main(["sweep", *args, "--out", str(tmp_path / "x.npz")])
     _, err = capsys.readouterr()
     assert code == 2 and needle in err and err.count("\n") == 1
+    assert err.startswith("jaxflutter sweep: error: ") and not (tmp_path / "x.npz").exists()
+
+
+def test_sweep_unwritable_out_fails_before_the_sweep(tmp_path, capsys, monkeypatch):
+    """The npz was written after the whole sweep, so a bad --out lost the run."""
+    import jaxflutter.sweep
+
+    def no_sweep(*args, **kwargs):
+        raise AssertionError("swept before checking --out")
+
+    monkeypatch.setattr(jaxflutter.sweep, "sweep", no_sweep)
+    code = main(["sweep", "--wd", "0.1:1.5:3", "--out", str(tmp_path / "missing" / "s.npz")])
+    _, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("jaxflutter sweep: error: --out ") and "does not exist" in err

@@ -1,11 +1,17 @@
-"""Options shared by the section-based sub-commands (eig, flutter, vg, sweep)."""
+"""Options and checks shared by the sub-commands: section options, JSON output, output paths."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import re
+import tempfile
+from collections.abc import Iterable, Mapping
 from typing import Any
+
+import numpy as np
 
 from ..section import Section, parse_dofs, thin_plate_section
 
@@ -70,9 +76,54 @@ def add_section_options(parser: argparse.ArgumentParser, *, grid: bool = False) 
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+#: the section fields (as the library's messages name them) and the option that sets each.
+SECTION_OPTIONS = {
+    "a": "--a",
+    "kappa": "--kappa",
+    "plunge_frequency_ratio": "--wz",
+    "camber_frequency_ratio": "--wd",
+    "x_alpha": "--xa",
+    "r_alpha2": "--ra2",
+    "r_delta2": "--rd2",
+    "structural_damping": "--gs",
+    "damping_plunge": "--gs",
+    "damping_pitch": "--gs",
+    "damping_camber": "--gs",
+    "dofs": "--dofs",
+}
+
+
+def name_option(err: Exception, options: Mapping[str, str]) -> ValueError:
+    """``err`` as a ValueError whose message starts with the options that caused it.
+
+    The library names its parameters (``plunge_frequency_ratio (wz) must be ...``,
+    ``x_alpha, r_alpha2: the mass matrix ...``); a user typed ``--wz`` or ``--xa``.
+    The options of the parameters that open the message are put in front; a
+    message that names none, or names the option already, is returned unchanged.
+    """
+    text = str(err)
+    head = text.split(":", 1)[0] if ":" in text else ""
+    names = [n.strip() for n in head.split(",")]
+    if head and all(n in options for n in names):  # "x_alpha, r_alpha2: ..."
+        opts = list(dict.fromkeys(options[n] for n in names))
+    else:
+        first = text.split(maxsplit=1)[0].rstrip(":,") if text.strip() else ""
+        opts = [options[first]] if first in options else []
+    if not opts or any(re.search(rf"(?<![\w-]){re.escape(o)}(?![\w-])", text) for o in opts):
+        return ValueError(text)
+    return ValueError(f"{', '.join(opts)}: {text}")
+
+
 def section_from_args(args: argparse.Namespace, **ratios: Any) -> Section:
-    """Build the section the options describe; ``ratios`` override ``--wz``/``--wd``."""
-    dofs = parse_dofs(args.dofs)
+    """Build the section the options describe; ``ratios`` override ``--wz``/``--wd``.
+
+    Raises:
+        ValueError: naming the option (``--wz: plunge_frequency_ratio (wz) must ...``).
+    """
+    try:
+        dofs = parse_dofs(args.dofs)
+    except ValueError as err:
+        raise name_option(err, SECTION_OPTIONS) from None
     if args.kappa is None:
         raise ValueError("--kappa (inverse mass ratio pi rho b^2 / m, > 0) is required")
     wz = ratios.get("wz", args.wz)
@@ -83,21 +134,135 @@ def section_from_args(args: argparse.Namespace, **ratios: Any) -> Section:
         wd = 1.0  # camber alone: omega_delta is the reference frequency
     if "camber" in dofs and wd is None:
         raise ValueError("--wd (omega_delta/omega_alpha, > 0) is required when camber is active")
-    return thin_plate_section(
-        args.a,
-        args.kappa,
-        1.0 if wz is None else wz,
-        1.0 if wd is None else wd,
-        dofs=dofs,
-        structural_damping=args.gs,
-        x_alpha=args.xa,
-        r_alpha2=args.ra2,
-        r_delta2=args.rd2,
-    )
+    try:
+        section = thin_plate_section(
+            args.a,
+            args.kappa,
+            1.0 if wz is None else wz,
+            1.0 if wd is None else wd,
+            dofs=dofs,
+            structural_damping=args.gs,
+            x_alpha=args.xa,
+            r_alpha2=args.ra2,
+            r_delta2=args.rd2,
+        )
+    except (ValueError, TypeError, OverflowError) as err:
+        raise name_option(err, SECTION_OPTIONS) from None
+    return section
+
+
+def finite_or_none(x: Any) -> float | None:
+    """A float, or None where it is NaN or infinite (JSON has no NaN)."""
+    x = float(np.asarray(x))
+    return x if math.isfinite(x) else None
+
+
+def fmt(x: float | None, spec: str = ".6f") -> str:
+    """``x`` formatted with ``spec`` for the text reports, ``-`` where it is None."""
+    return "-" if x is None else format(x, spec)
+
+
+def to_json(obj: Any) -> Any:
+    """``obj`` as plain JSON values: NaN and infinity become None (``null``).
+
+    NumPy and JAX scalars and arrays become Python numbers and lists, tuples
+    become lists, complex numbers ``[re, im]``. Anything else is a programming
+    error, reported as such (not as bad input).
+    """
+    if obj is None or isinstance(obj, str | bool | np.bool_):
+        return bool(obj) if isinstance(obj, np.bool_) else obj
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return finite_or_none(obj)
+    if isinstance(obj, complex | np.complexfloating):
+        return [finite_or_none(obj.real), finite_or_none(obj.imag)]
+    if isinstance(obj, Mapping):
+        return {str(k): to_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [to_json(v) for v in obj]
+    if hasattr(obj, "__array__"):  # NumPy or JAX array
+        return to_json(np.asarray(obj).tolist())
+    raise RuntimeError(f"bug: {type(obj).__name__} in the JSON output")
 
 
 def print_json(obj: Any) -> None:
-    print(json.dumps(obj, allow_nan=False))
+    """Print ``obj`` as one JSON object, ``null`` where a value is NaN or infinite.
+
+    ``allow_nan=False`` after :func:`to_json`: a NaN that slips through is a bug,
+    and fails loudly rather than writing the non-standard ``NaN`` token.
+    """
+    print(json.dumps(to_json(obj), allow_nan=False))
+
+
+def _image_formats() -> dict[str, str]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return FigureCanvasBase.get_supported_filetypes()
+
+
+def check_output(option: str, path: str | None, suffixes: Iterable[str] | None = None) -> None:
+    """Before any work: ``path`` (given with ``option``) can be written.
+
+    Its folder must exist and take a new file, ``path`` must not be a folder, and
+    its extension must be one of ``suffixes`` (lower case, with the dot); the
+    default is the image formats matplotlib writes. Raises ``ValueError``
+    naming ``option``; a missing ``path`` (option not given) passes.
+    """
+    if path is None:
+        return
+    if suffixes is None:
+        suffixes = tuple(f".{ext}" for ext in sorted(_image_formats()))
+    suffixes = tuple(suffixes)
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in suffixes:
+        raise ValueError(
+            f"{option} {path!r}: the file name must end in {', '.join(suffixes)}"
+            + (f", got {ext!r}" if ext else " (no extension given)")
+        )
+    if os.path.isdir(path):
+        raise ValueError(f"{option} {path!r} is a folder; give a file name")
+    folder = os.path.dirname(os.path.abspath(path))
+    _check_folder(option, path, folder)
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise ValueError(f"{option} {path!r}: the file exists and is not writable")
+    _check_writable_folder(option, path, folder)
+
+
+def check_output_folder(option: str, path: str) -> None:
+    """Before any work: ``path`` is a writable folder, or one its existing parent can hold."""
+    if os.path.exists(path):
+        if not os.path.isdir(path):
+            raise ValueError(f"{option} {path!r} exists and is not a folder")
+        _check_writable_folder(option, path, path)
+        return
+    parent = os.path.dirname(os.path.abspath(path))
+    _check_folder(option, path, parent)
+    _check_writable_folder(option, path, parent)
+
+
+def _check_folder(option: str, path: str, folder: str) -> None:
+    if not os.path.isdir(folder):
+        what = "is not a folder" if os.path.exists(folder) else "does not exist"
+        raise ValueError(f"{option} {path!r}: {folder!r} {what}")
+
+
+def _check_writable_folder(option: str, path: str, folder: str) -> None:
+    # A real write: os.access says yes to root on read-only places such as /proc.
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        raise ValueError(
+            f"{option} {path!r}: cannot write in {folder!r} ({err.strerror or err})"
+        ) from None
+
+
+def check_positive(option: str, value: float, what: str = "") -> float:
+    """``value`` (from ``option``) if it is finite and > 0, else ``ValueError`` naming it."""
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{option} must be {what or 'a number'} > 0, got {value:g}")
+    return value
 
 
 def add_aero_option(parser: argparse.ArgumentParser, choices=AERO_CHOICES, default="fit") -> None:
@@ -124,6 +289,5 @@ def lags_from_name(name: str):
 
 
 def positive_speed(name: str, value: float) -> float:
-    if not value > 0:
-        raise ValueError(f"{name} must be a speed V/(b omega_alpha) > 0, got {value:g}")
-    return value
+    """``value`` if it is a finite speed ``V/(b omega_alpha) > 0``, else ``ValueError``."""
+    return check_positive(name, value, "a speed V/(b omega_alpha)")

@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 import numpy as np
@@ -21,6 +20,7 @@ from ..design import (
     to_section,
 )
 from ..flutter import Kind, Status
+from ._common import finite_or_none as _value
 
 
 def add_design_option(parser: argparse.ArgumentParser) -> None:
@@ -32,11 +32,6 @@ def add_design_option(parser: argparse.ArgumentParser) -> None:
         help="dimensional design file (see examples/design.toml); replaces the section "
         "options, and --vmax is then in m/s",
     )
-
-
-def _value(x: Any) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def flutter_from_design(
@@ -62,14 +57,17 @@ def flutter_from_design(
     Raises:
         ValueError: bad file, field, option or speed range (one-line messages).
     """
-    if not (isinstance(vmax_ms, int | float) and math.isfinite(vmax_ms) and vmax_ms > 0):
+    if not (isinstance(vmax_ms, int | float) and np.isfinite(vmax_ms) and vmax_ms > 0):
         raise ValueError(f"--vmax must be a speed in m/s > 0 with --design, got {vmax_ms!r}")
     if method == "statespace" and aero == "exact":
         raise ValueError("--aero exact needs --method vg or pk (the state space uses lag fits)")
     from ._common import lags_from_name
     from .flutter import solve
 
-    design = read_design_file(path).design
+    try:
+        design = read_design_file(path).design
+    except ValueError as err:  # the file's own messages name the field, not the option
+        raise ValueError(f"--design: {err}") from None
     summary = design_summary(design)
     scale = summary["speed_scale_ms"]
     section = to_section(design)
@@ -133,13 +131,13 @@ def print_design_report(out: dict[str, Any]) -> None:
     if out["speed_ms"] is None:
         print(f"no flutter or divergence below {out['vmax_ms']:g} m/s")
     else:
-        freq = out["frequency_hz"] or 0.0
+        freq, k = out["frequency_hz"], out["reduced_frequency"]  # None where not finite
         print(
             f"{out['kind']} at {out['speed_ms']:.4f} m/s (V* = {out['speed_nondimensional']:.6f}), "
-            f"{freq:.4f} Hz, k = {out['reduced_frequency']:.5f}"
+            f"{'-' if freq is None else f'{freq:.4f}'} Hz, k = {'-' if k is None else f'{k:.5f}'}"
         )
     vd = out["divergence_speed_ms"]
-    print("static divergence: " + (f"{vd:.4f} m/s" if vd else "none"))
+    print("static divergence: " + ("none" if vd is None else f"{vd:.4f} m/s"))
     print(f"status: {out['status']}")
 
 

@@ -32,11 +32,14 @@ def run(args: argparse.Namespace) -> int:
     lags = lags_from_name(args.aero)
     values = np.asarray(eigenvalues(section, speed, lags))
     values = values[np.lexsort((-values.imag, -values.real))]
-    stable = bool(np.all(values.real <= 0))
+    # At a speed so large that the state matrix overflows the eigenvalues are NaN:
+    # stability is then unknown (null), not "unstable", and the exit status is 1.
+    finite = bool(np.all(np.isfinite(values)))
+    stable = bool(np.all(values.real <= 0)) if finite else None
     if args.json:
         print_json(
             {
-                "eigenvalues": [[float(v.real), float(v.imag)] for v in values],
+                "eigenvalues": [[v.real, v.imag] for v in values],
                 "speed": speed,
                 "aero": args.aero,
                 "dofs": list(section.dofs),
@@ -44,10 +47,13 @@ def run(args: argparse.Namespace) -> int:
                 "units": "omega_alpha",
             }
         )
-        return 0
+        return 0 if finite else 1
     print(f"state-space eigenvalues at V/(b omega_alpha) = {speed:g} ({args.aero} wake)")
     print(f"{'real':>14} {'imag':>14}")
     for v in values:
         print(f"{v.real:14.6e} {v.imag:14.6e}")
+    if not finite:
+        print(f"eigenvalues not finite at --speed {speed:g} (overflow): stability unknown")
+        return 1
     print("stable" if stable else "UNSTABLE: an eigenvalue has a positive real part")
     return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
@@ -12,7 +11,10 @@ from ..flutter import Kind, Status, flutter_speed, unstable_intervals
 from ._common import (
     add_aero_option,
     add_section_options,
+    check_output,
     finite_float,
+    finite_or_none,
+    fmt,
     lags_from_name,
     positive_speed,
     print_json,
@@ -45,11 +47,6 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
-def _value(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
 def solve(section, method: str, aero: str, vmax: float):
     """The flutter result of ``method`` with wake ``aero`` (the API call the command makes)."""
     if method == "statespace":
@@ -61,6 +58,7 @@ def solve(section, method: str, aero: str, vmax: float):
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output("--plot", args.plot)  # before the solve, not after it
     if args.design:
         out = flutter_from_design(
             args.design, args.aero, 100.0 if args.vmax is None else args.vmax, args.method
@@ -75,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     if args.method == "statespace" and args.aero == "exact":
         raise ValueError("--aero exact needs --method vg or pk (the state space uses lag fits)")
     result = solve(section, args.method, args.aero, vmax)
-    divergence = _value(divergence_speed(section))
+    divergence = finite_or_none(divergence_speed(section))
     kind = Kind(int(result.kind)).name.lower()
     status = Status(int(result.status)).name.lower()
     eigenvector = None
@@ -101,9 +99,9 @@ def run(args: argparse.Namespace) -> int:
 
         plot_root_locus(section, interval_lags, vmax, result, path=args.plot)
     out = {
-        "speed": _value(result.speed),
-        "frequency": _value(result.frequency),
-        "reduced_frequency": _value(result.reduced_frequency),
+        "speed": finite_or_none(result.speed),
+        "frequency": finite_or_none(result.frequency),
+        "reduced_frequency": finite_or_none(result.reduced_frequency),
         "kind": kind,
         "status": status,
         "divergence_speed": divergence,
@@ -125,18 +123,18 @@ def run(args: argparse.Namespace) -> int:
         print(f"no flutter or divergence below V* = {vmax:g}")
     else:
         print(
-            f"{kind} at V* = {out['speed']:.6f}, omega/omega_alpha = {out['frequency']:.6f}, "
-            f"k = {out['reduced_frequency']:.6f}"
+            f"{kind} at V* = {out['speed']:.6f}, omega/omega_alpha = {fmt(out['frequency'])}, "
+            f"k = {fmt(out['reduced_frequency'])}"
         )
     if eigenvector:
         print(
             "mode: "
             + ", ".join(
-                f"{d} {v['modulus']:.4g} at {v['phase_deg']:.1f} deg"
+                f"{d} {fmt(v['modulus'], '.4g')} at {fmt(v['phase_deg'], '.1f')} deg"
                 for d, v in eigenvector.items()
             )
         )
-    print("static divergence: " + (f"V_D* = {divergence:.6f}" if divergence else "none"))
+    print("static divergence: " + ("none" if divergence is None else f"V_D* = {divergence:.6f}"))
     for iv in intervals:
         rec = "vmax" if iv["recovery"] is None else f"{iv['recovery']:.4f}"
         print(f"unstable {iv['onset']:.4f} .. {rec} ({iv['kind']}, {iv['dominant_dof']})")

@@ -11,7 +11,10 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from ._common import finite_float
+from ._common import check_output, finite_float
+
+#: iteration cap at most: the history is preallocated to it, and indexed in int32.
+MAX_ITERATIONS = 100_000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,7 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="KKT tolerance (stationarity and constraint violation), default 1e-7",
     )
     parser.add_argument(
-        "--max-iterations", type=int, default=150, help="iteration cap (default 150)"
+        "--max-iterations",
+        type=int,
+        default=150,
+        help=f"iteration cap, in [1, {MAX_ITERATIONS}] (default 150)",
     )
     parser.add_argument(
         "--plot", metavar="PNG", help="draw the history (thickness, mass, V_F) to PNG"
@@ -76,7 +82,21 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Import ``opt.cli`` now (not at start-up) and run the command."""
+    """Check the inputs ``opt`` does not, import ``opt.cli`` now (not at start-up), run it."""
+    from ..design import read_design_file
+
+    if not 1 <= args.max_iterations <= MAX_ITERATIONS:
+        raise ValueError(
+            f"--max-iterations must be in [1, {MAX_ITERATIONS}], got {args.max_iterations}"
+        )
+    # A KKT tolerance of 1 or more accepts the starting point as optimal.
+    if not 0 < args.tolerance < 1:
+        raise ValueError(f"--tolerance must be in (0, 1), got {args.tolerance:g}")
+    check_output("--plot", args.plot)  # before the sizing loop, not after it
+    try:  # the file's messages name its fields; the user typed --design
+        read_design_file(args.design)
+    except ValueError as err:
+        raise ValueError(f"--design: {err}") from None
     try:
         impl = importlib.import_module("opt.cli")
     except ModuleNotFoundError as err:

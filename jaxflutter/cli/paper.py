@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from ._common import check_output_folder
+
 
 def register(sub) -> None:
     p = sub.add_parser("paper", help="reproduce the paper's figures, Table 1 and quoted numbers")
@@ -15,6 +17,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..paper import reproduce
 
+    check_output_folder("--out", args.out)  # before the figures, which take minutes
     path = reproduce(args.out, quick=args.quick)
     print(f"wrote {path} and the figures beside it")
     return 0

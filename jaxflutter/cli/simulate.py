@@ -14,6 +14,7 @@ from ..timedomain import critical_mode, growth_rate, modal_growth_rate, simulate
 from ._common import (
     add_aero_option,
     add_section_options,
+    check_output,
     finite_float,
     lags_from_name,
     positive_speed,
@@ -29,8 +30,16 @@ DEFAULT_CYCLES = 12
 MAX_GROWTH = 100.0
 #: samples per period of the fastest oscillatory structural mode (automatic --steps).
 SAMPLES_PER_PERIOD = 40
+#: run length bounds, omega_alpha t. At --time 1e-300 the envelope fit's least
+#: squares failed (LAPACK errors on stderr); 1e-2 is far below any structural
+#: period (~2 pi), so it refuses no run that could measure a growth rate.
+MIN_TIME = 1.0e-2
 MAX_TIME = 1.0e6
 MAX_STEPS = 200_000
+#: |--disturbance| bounds: the response is linear, so the size only matters where
+#: it underflows or overflows (the envelope fit takes log |x|).
+MIN_DISTURBANCE = 1.0e-100
+MAX_DISTURBANCE = 1.0e100
 
 # Compiled once per dof set and lag count (op-by-op dispatch of the onset solve is slow).
 _flutter_speed = jax.jit(flutter_speed, static_argnames="options")
@@ -54,7 +63,7 @@ def register(sub) -> None:
         "--time",
         type=finite_float,
         default=None,
-        help=f"run length in omega_alpha t, in (0, {MAX_TIME:g}] "
+        help=f"run length in omega_alpha t, in [{MIN_TIME:g}, {MAX_TIME:g}] "
         f"(default: {DEFAULT_CYCLES} cycles of the critical mode, cut so that no mode "
         f"grows more than {MAX_GROWTH:g}x)",
     )
@@ -70,7 +79,7 @@ def register(sub) -> None:
         type=finite_float,
         default=0.01,
         help="initial displacement of every active dof (zeta/b, alpha rad, delta/b), "
-        "non-zero (default 0.01)",
+        f"non-zero, |d| in [{MIN_DISTURBANCE:g}, {MAX_DISTURBANCE:g}] (default 0.01)",
     )
     p.add_argument(
         "--vmax",
@@ -106,6 +115,15 @@ def _parse_speeds(args: argparse.Namespace) -> list[float] | None:
     return out
 
 
+def _check_speed(option: str, section, lags, speed: float) -> None:
+    """A speed so large that the state matrix overflows has no eigenvalues to follow."""
+    if not np.all(np.isfinite(np.asarray(_eigenvalues(section, speed, lags)))):
+        raise ValueError(
+            f"{option}: at V* = {speed:g} the state matrix overflows (eigenvalues not "
+            "finite); give a smaller speed"
+        )
+
+
 def _auto_steps(section, lags, speeds, duration: float) -> int:
     fastest = max(
         float(np.max(np.abs(np.imag(np.asarray(_eigenvalues(section, u, lags)))))) for u in speeds
@@ -119,25 +137,38 @@ def run(args: argparse.Namespace) -> int:
     section = section_from_args(args)
     lags = lags_from_name(args.aero)
     vmax = positive_speed("--vmax", args.vmax)
-    if args.disturbance == 0:
-        raise ValueError("--disturbance must be a non-zero displacement, got 0")
+    if not MIN_DISTURBANCE <= abs(args.disturbance) <= MAX_DISTURBANCE:
+        raise ValueError(
+            f"--disturbance must be a displacement with |d| in [{MIN_DISTURBANCE:g}, "
+            f"{MAX_DISTURBANCE:g}], got {args.disturbance:g}"
+        )
     speeds = _parse_speeds(args)
-    if args.time is not None and not 0 < args.time <= MAX_TIME:
-        raise ValueError(f"--time must be in (0, {MAX_TIME:g}] (omega_alpha t), got {args.time:g}")
+    if args.time is not None and not MIN_TIME <= args.time <= MAX_TIME:
+        raise ValueError(
+            f"--time must be in [{MIN_TIME:g}, {MAX_TIME:g}] (omega_alpha t), got {args.time:g}"
+        )
     if args.steps is not None and not 10 <= args.steps <= MAX_STEPS:
         raise ValueError(f"--steps must be in [10, {MAX_STEPS}], got {args.steps}")
     if not 2 <= args.frames <= 360:
         raise ValueError(f"--frames must be in [2, 360], got {args.frames}")
+    check_output("--plot", args.plot)  # before the runs, not after them
+    check_output("--gif", args.gif, (".gif",))
+    for u in speeds or ():
+        _check_speed("--speed" if args.speed is not None else "--speeds", section, lags, u)
 
     result = _flutter_speed(section, lags, vmax)
     onset = float(result.speed)
     found = math.isfinite(onset) and int(result.kind) != Kind.NONE
+    if found:  # the default speeds and the mode tracking start from the onset
+        _check_speed("--vmax", section, lags, onset)
     if speeds is None:
         if not found:
             raise ValueError(
                 f"no flutter or divergence below --vmax {vmax:g}; give --speed or --speeds"
             )
         speeds = [f * onset for f in DEFAULT_FACTORS]
+        for u in speeds:
+            _check_speed("--vmax", section, lags, u)
     if args.gif and int(result.kind) != Kind.FLUTTER:
         what = "divergence" if int(result.kind) == Kind.DIVERGENCE else "no onset"
         raise ValueError(f"--gif needs a flutter point below --vmax {vmax:g}; found {what}")
@@ -161,7 +192,12 @@ def run(args: argparse.Namespace) -> int:
     runs, responses, measured = [], [], []
     for u, mode in zip(speeds, modes, strict=True):
         response = simulate(section, u, lags, x0, duration=duration, n_steps=n_steps)
-        envelope = growth_rate(response)
+        try:
+            envelope = growth_rate(response)
+        except ValueError as err:  # the response under- or overflowed over the run
+            raise ValueError(
+                f"--time {duration:g}, --disturbance {args.disturbance:g} at V* = {u:g}: {err}"
+            ) from None
         modal = float(modal_growth_rate(response, mode.left))
         largest = float(np.max(np.real(np.asarray(_eigenvalues(section, u, lags)))))
         responses.append(response)

@@ -27,9 +27,20 @@ from ..structure.plate import (
     camber_stiffness_limits,
     converged_camber_stiffness,
 )
-from ._common import finite_float, print_json
+from ._common import check_output, finite_float, print_json
 
-_ASPECT_HELP = "a number > 0, or start:stop:count with 0 < start < stop and an integer count >= 2"
+#: largest aspect ratio: the mesh has a fixed number of elements along the span, so
+#: longer plates stretch them and the fit drifts (4% high at s/2b = 1000, negative
+#: at 1e6); at 100 it is within 2e-4 of the long-plate value.
+MAX_ASPECT = 100.0
+#: most chordwise elements (1.5 times as many along the half span): 32 take ~30 s.
+MAX_CHORD_ELEMENTS = 64
+#: most aspect ratios in one --aspect range (one plate solve each).
+MAX_COUNT = 1000
+_ASPECT_HELP = (
+    f"a number in (0, {MAX_ASPECT:g}], or start:stop:count with 0 < start < stop "
+    f"and an integer count in [2, {MAX_COUNT}]"
+)
 _LOADS = {"edge-moment": "edge_moment", "three-point": "three_point"}
 
 
@@ -45,15 +56,15 @@ def parse_aspect(text: str) -> np.ndarray:
             values = np.array([float(parts[0])])
         elif len(parts) == 3:
             start, stop, count = float(parts[0]), float(parts[1]), float(parts[2])
-            if not count.is_integer() or count < 2 or not start < stop:
+            if not count.is_integer() or not 2 <= count <= MAX_COUNT or not start < stop:
                 raise ValueError
             values = np.linspace(start, stop, int(count))
         else:
             raise ValueError
     except ValueError:
         raise ValueError(f"--aspect must be {_ASPECT_HELP}; got {text!r}") from None
-    if not np.all(np.isfinite(values)) or np.any(values <= 0.0):
-        raise ValueError(f"--aspect must be {_ASPECT_HELP} (s/2b in (0, inf)); got {text!r}")
+    if not np.all(np.isfinite(values)) or np.any(values <= 0.0) or np.any(values > MAX_ASPECT):
+        raise ValueError(f"--aspect must be {_ASPECT_HELP}; got {text!r}")
     return values
 
 
@@ -81,7 +92,7 @@ def register(subparsers: Any) -> None:
         "--chord-elements",
         type=int,
         default=16,
-        help="finite elements across the chord, even, >= 2 (default 16)",
+        help=f"finite elements across the chord, even, in [2, {MAX_CHORD_ELEMENTS}] (default 16)",
     )
     p.add_argument("--plot", metavar="PATH", default=None, help="save the figure (PNG, PDF, SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -131,22 +142,31 @@ def _plot(path: str, result: dict[str, Any]) -> None:
 def run(args: argparse.Namespace) -> int:
     check_range("--nu (Poisson's ratio)", args.nu, -1.0, 0.5)
     aspect = parse_aspect(args.aspect)
-    if args.chord_elements < 2 or args.chord_elements % 2:
+    n = args.chord_elements
+    if not 2 <= n <= MAX_CHORD_ELEMENTS or n % 2:
         raise ValueError(
-            f"--chord-elements must be an even integer >= 2, got {args.chord_elements}"
+            f"--chord-elements must be an even integer in [2, {MAX_CHORD_ELEMENTS}], got {n}"
         )
+    check_output("--plot", args.plot)
     load = _LOADS[args.load]
     mesh = PlateMesh(
         chord_elements=args.chord_elements,
         half_span_elements=max(1, round(1.5 * args.chord_elements)),
     )
+    try:  # first: a mesh too coarse for it fails here, before the curve is computed
+        converged = converged_camber_stiffness(args.nu, mesh=mesh, load=load)
+    except RuntimeError as err:  # documented: the mesh is too coarse to converge
+        raise ValueError(
+            f"--chord-elements {n}: the long-plate stiffness at --nu {args.nu:g} does not "
+            f"converge on this mesh ({str(err).split(':')[0]}); use more elements"
+        ) from None
     stiffness = camber_stiffness_curve(aspect, args.nu, mesh=mesh, load=load)
     result = {
         "nu": args.nu,
         "load": load,
         "aspect_ratio": aspect.tolist(),
         "stiffness": stiffness.tolist(),
-        "converged": converged_camber_stiffness(args.nu, mesh=mesh, load=load),
+        "converged": converged,
         "limits": camber_stiffness_limits(args.nu, load),
     }
     if args.plot:

@@ -23,15 +23,27 @@ import numpy as np
 
 from ..section import check_range
 from ..vlm import MODE_NAMES, TransferFunction, analytic_transfer_function, transfer_function
-from ._common import finite_float, print_json
+from ._common import check_output, finite_float, print_json
 
 #: quantities reported, with their labels.
 _QUANTITIES = (("lift", "c_L"), ("bimoment", "c_A"), ("moment", "c_M"))
-_K_HELP = "a number > 0, or start:stop:count with 0 < start < stop and an integer count >= 2"
+#: lowest k: the run lasts two cycles, 2 * 2 pi / k semi-chords in steps of 2/N;
+#: at k = 1e-3 and N = 40 that is 250,000 steps (15 s, 0.6 GB), and it grows as 1/k.
+MIN_K = 1e-3
+#: each cycle needs this many time steps (pi N / k per cycle): fewer alias the motion.
+MIN_STEPS_PER_CYCLE = 4
+#: most chordwise panels (N = 400 takes ~20 s per k, and the cost grows faster than N).
+MAX_PANELS = 1000
+#: most k values in one --k range.
+MAX_COUNT = 1000
+_K_HELP = (
+    f"a number >= {MIN_K:g}, or start:stop:count with {MIN_K:g} <= start < stop "
+    f"and an integer count in [2, {MAX_COUNT}]"
+)
 
 
 def parse_k(text: str) -> np.ndarray:
-    """``--k``: one value ``> 0`` or ``start:stop:count`` (linear spacing), as a 1-D array.
+    """``--k``: one value ``>= MIN_K`` or ``start:stop:count`` (linear spacing), as a 1-D array.
 
     Raises:
         ValueError: naming ``--k`` and the allowed forms.
@@ -43,15 +55,15 @@ def parse_k(text: str) -> np.ndarray:
         elif len(parts) == 3:
             start, stop = float(parts[0]), float(parts[1])
             count_f = float(parts[2])
-            if not count_f.is_integer() or count_f < 2 or not start < stop:
+            if not count_f.is_integer() or not 2 <= count_f <= MAX_COUNT or not start < stop:
                 raise ValueError
             values = np.linspace(start, stop, int(count_f))
         else:
             raise ValueError
     except ValueError:
         raise ValueError(f"--k must be {_K_HELP}; got {text!r}") from None
-    if not np.all(np.isfinite(values)) or np.any(values <= 0.0):
-        raise ValueError(f"--k must be {_K_HELP} (k in (0, inf)); got {text!r}")
+    if not np.all(np.isfinite(values)) or np.any(values < MIN_K):
+        raise ValueError(f"--k must be {_K_HELP}; got {text!r}")
     return values
 
 
@@ -158,9 +170,17 @@ def run(args: argparse.Namespace) -> int:
     if args.mode not in MODE_NAMES:
         raise ValueError(f"--mode must be one of {', '.join(MODE_NAMES)}; got {args.mode!r}")
     check_range("--a", args.a, -1.0, 1.0)
-    if args.panels < 4:
-        raise ValueError(f"--panels must be an integer >= 4; got {args.panels}")
+    if not 4 <= args.panels <= MAX_PANELS:
+        raise ValueError(f"--panels must be an integer in [4, {MAX_PANELS}]; got {args.panels}")
     k = parse_k(args.k)
+    k_max = np.pi * args.panels / MIN_STEPS_PER_CYCLE
+    if np.any(k > k_max):
+        raise ValueError(
+            f"--k {float(k.max()):g} is too high for --panels {args.panels}: a cycle needs "
+            f"{MIN_STEPS_PER_CYCLE} time steps, so k <= pi N / {MIN_STEPS_PER_CYCLE} = "
+            f"{k_max:.4g} (raise --panels)"
+        )
+    check_output("--plot", args.plot)
     extrapolate = not args.no_richardson
     tf = transfer_function(args.mode, k, a=args.a, n_panels=args.panels, extrapolate=extrapolate)
     if args.plot:
@@ -194,7 +214,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=0.0,
         help="elastic axis (pitch axis, moment reference), semi-chords, |a| < 1",
     )
-    p.add_argument("--panels", type=int, default=40, help="chordwise panels N (dt V = 2b/N), >= 4")
+    p.add_argument(
+        "--panels",
+        type=int,
+        default=40,
+        help=f"chordwise panels N (dt V = 2b/N), in [4, {MAX_PANELS}]",
+    )
     p.add_argument(
         "--no-richardson",
         action="store_true",

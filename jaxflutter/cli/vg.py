@@ -19,14 +19,22 @@ from __future__ import annotations
 import argparse
 import copy
 import functools
-import math
 from typing import Any
 
 import numpy as np
 
 from ..flutter import Kind, Status
 from ..section import parse_dofs
-from ._common import add_section_options, finite_float, print_json, section_from_args
+from ._common import (
+    add_section_options,
+    check_output,
+    finite_float,
+    finite_or_none,
+    fmt,
+    positive_speed,
+    print_json,
+    section_from_args,
+)
 
 AERO = ("exact", "fit", "jones", "quasi-steady")
 
@@ -77,9 +85,7 @@ def wake_from_name(name: str):
     return table[name]
 
 
-def _value(x: Any) -> float | None:
-    x = float(np.asarray(x))
-    return x if math.isfinite(x) else None
+_value = finite_or_none
 
 
 @functools.lru_cache(maxsize=8)
@@ -163,7 +169,7 @@ def _print_summary(title: str, s: dict) -> None:
     else:
         print(
             f"  flutter at V* = {s['flutter_speed']:.6f}, omega/omega_alpha = "
-            f"{s['flutter_frequency']:.6f}, k = {s['flutter_reduced_frequency']:.6f} "
+            f"{fmt(s['flutter_frequency'])}, k = {fmt(s['flutter_reduced_frequency'])} "
             f"({s['flutter_mode']} mode)"
         )
     if s["eigenvector"]:
@@ -196,22 +202,30 @@ def _print_summary(title: str, s: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Every input checked before the first solve: a bad --compare or --plot
+    # should not cost a V-g analysis first.
     section = section_from_args(args)
-    if not args.vmax > 0:
-        raise ValueError(f"--vmax must be a speed V/(b omega_alpha) > 0, got {args.vmax:g}")
+    positive_speed("--vmax", args.vmax)
     wake_from_name(args.aero)  # reject unavailable models before any work
-    analysis = _analyse(section, args.aero, args.vmax)
-    out = _summary(section, analysis, args.vmax)
-    out.update(aero=args.aero, vmax=args.vmax)
-
-    compare = None
-    if args.compare:
-        dofs = parse_dofs(args.compare)
+    check_output("--plot", args.plot)
+    c_section = None
+    if args.compare is not None:
+        try:
+            dofs = parse_dofs(args.compare)
+        except ValueError as err:
+            raise ValueError(f"--compare: {err}") from None
         c_args = copy.copy(args)
         c_args.dofs = ",".join(dofs)
         if "plunge" in dofs and args.wz is None:
             raise ValueError("--compare with plunge needs --wz (omega_zeta/omega_alpha, > 0)")
         c_section = section_from_args(c_args)
+
+    analysis = _analyse(section, args.aero, args.vmax)
+    out = _summary(section, analysis, args.vmax)
+    out.update(aero=args.aero, vmax=args.vmax)
+
+    compare = None
+    if c_section is not None:
         compare = (c_section, _analyse(c_section, args.aero, args.vmax))
         out["compare"] = _summary(c_section, compare[1], args.vmax)
 
