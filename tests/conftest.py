@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -50,3 +52,221 @@ def region_a_section():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+# ---- independent reference: the paper's Eq. (3), (8)-(11) in NumPy (k method) -------------
+#
+# Written from the paper's text (with docs/MODEL.md's corrections: the symmetric plunge-camber
+# stiffness Psi(a) omega_zeta^2 of Eq. 3, and -(V^2/b) delta in L1 of Eq. 8), independently
+# of jaxflutter.matrices. Non-dimensional: q = [zeta/b, alpha, delta/b], tau = omega_alpha t,
+# U = V/(b omega_alpha), k = omega/U. Substituting q = q_hat e^{i omega tau} in Eq. (8) makes
+# every load omega^2 times a function of k, so Eq. (3) with hysteretic damping (1 + i g) K reads
+#
+#     (M + kappa F(k)) q_hat = Lambda K q_hat,   Lambda = (1 + i g) / omega^2,
+#
+# F's rows being the generalised forces of Eq. (11), [l0, l1 - a l0, l2/2 + l0/6].
+
+DOF_ORDER = ("plunge", "pitch", "camber")
+
+
+def _active(section):
+    return [DOF_ORDER.index(d) for d in section.dofs]
+
+
+def paper_structure(section):
+    """Eq. (3): mass and stiffness (per m, m omega_alpha^2), active dofs, NumPy."""
+    s = {f: float(getattr(section, f)) for f in SECTION_FIELDS}
+    mass = np.array(
+        [
+            [1.0, s["x_alpha"], s["x_delta"]],
+            [s["x_alpha"], s["r_alpha2"], s["r_alpha_delta"]],
+            [s["x_delta"], s["r_alpha_delta"], s["r_delta2"]],
+        ]
+    )
+    # The plunge spring sits at the elastic axis (displacement zeta + Psi(a) delta); there is
+    # no plunge spring when plunge is not a dof (Sec. 4.1: camber supports at Psi = 0).
+    wz2 = s["plunge_frequency_ratio"] ** 2 if "plunge" in section.dofs else 0.0
+    psi = s["a"] ** 2 - 1.0 / 3.0
+    wd2 = s["camber_frequency_ratio"] ** 2
+    stiff = np.array(
+        [
+            [wz2, 0.0, wz2 * psi],
+            [0.0, s["r_alpha2"], 0.0],
+            [wz2 * psi, 0.0, s["r_delta2"] * wd2 + wz2 * psi * psi],
+        ]
+    )
+    idx = _active(section)
+    return mass[np.ix_(idx, idx)], stiff[np.ix_(idx, idx)]
+
+
+def paper_aero(section, k, c):
+    """Eq. (8)-(11) per omega^2 at reduced frequencies ``k`` (shape (n_k,)) with wake ``c``.
+
+    Returns F(k), shape (n_k, n, n) over the active dofs: kappa omega^2 F q_hat is the
+    generalised aerodynamic force conjugate to q.
+    """
+    a = float(section.a)
+    k = np.asarray(k, dtype=float)[:, None]
+    c = np.asarray(c)[:, None]
+    ik, k2 = 1j / k, 1.0 / k**2
+    one, zero = np.ones_like(ik), np.zeros_like(ik)
+    # U (alpha_qs + delta_qs) / omega^2, Eq. (9)-(10), per (zeta/b, alpha, delta/b).
+    uw = np.concatenate([ik, (0.5 - a) * ik + k2, ik / 6.0 + k2], axis=1)
+    l0 = np.concatenate([one, -a - ik, -one / 12.0], axis=1) - 2.0 * c * uw
+    l1 = np.concatenate([zero, one / 8.0 - 0.5 * ik, -0.5 * ik - k2], axis=1) + c * uw
+    l2 = np.concatenate([-0.5 * one, 0.5 * a + ik, one / 12.0 + k2], axis=1)
+    full = np.stack([l0, l1 - a * l0, 0.5 * l2 + l0 / 6.0], axis=1)
+    idx = _active(section)
+    return full[:, idx][:, :, idx]
+
+
+def paper_divergence_speed(section):
+    """Static divergence from Eq. (8)-(11) at k -> 0 (C(0) = 1): K q = kappa U^2 S q."""
+    a = float(section.a)
+    # Steady loads: l0 = -2 U^2 (alpha + delta), l1 = U^2 alpha, l2 = U^2 delta.
+    steady = np.array(
+        [[0.0, -2.0, -2.0], [0.0, 1.0 + 2.0 * a, 2.0 * a], [0.0, -1.0 / 3.0, 1.0 / 6.0]]
+    )
+    idx = _active(section)
+    _, stiff = paper_structure(section)
+    mu = np.linalg.eigvals(np.linalg.solve(stiff, steady[np.ix_(idx, idx)]))
+    mu = mu[(abs(mu.imag) <= 1e-12 * abs(mu)) & (mu.real > 0)].real
+    return float(1.0 / np.sqrt(float(section.kappa) * mu.max())) if mu.size else math.inf
+
+
+def jones_scipy(k):
+    """R. T. Jones's C(k) from his published coefficients (NACA Report 681, 1940)."""
+    ik = 1j * np.asarray(k, dtype=float)
+    return 1.0 - 0.165 * ik / (ik + 0.0455) - 0.335 * ik / (ik + 0.3)
+
+
+class PaperFlutter(NamedTuple):
+    speed: float  # lowest V-g neutral point with g rising through g_s (inf if none)
+    frequency: float
+    reduced_frequency: float
+    eigenvector: np.ndarray  # camber (else the last active dof) = 1
+    divergence_speed: float
+    unstable_at_highest_k: bool  # g > g_s already at k_max: unstable from (near) rest
+    g_slope: float = math.nan  # dg/dU along the branch at the neutral point
+
+    def speed_tolerance(self, g_resolution=1e-12):
+        """How far a solver's neutral point may sit from this one: a root placed anywhere in
+        |g - g_s| <= g_resolution (round-off for eigenvalues of O(1) matrices; jaxflutter's
+        V-g and p-k solve g = 1e-13) moves by g_resolution / |dg/dU|; plus 1e-9 relative."""
+        return g_resolution / abs(self.g_slope) + 1e-9 * self.speed
+
+    @property
+    def onset(self):
+        return min(self.speed, self.divergence_speed)
+
+    @property
+    def divergence_first(self):
+        return self.divergence_speed < self.speed
+
+
+def paper_vg_flutter(
+    section, vmax, *, g_s=0.0, wake=theodorsen_scipy, k_max=100.0, k_min=0.02, n_k=4000
+):
+    """[E] k (V-g) method on Eq. (3), (8)-(11) in NumPy/SciPy, equal hysteretic damping g_s.
+
+    Modes are tracked over a geometric k grid (k_max -> k_min, U rising) by the assignment
+    that minimises the eigenvalue jumps (scipy.optimize.linear_sum_assignment); a mode
+    flutters where g = Im Lambda / Re Lambda rises through g_s; the lowest such speed
+    U = omega / k below vmax is refined with brentq on k.
+    """
+    mass, stiff = paper_structure(section)
+    kappa = float(section.kappa)
+
+    def lambdas(k):
+        k = np.atleast_1d(k)
+        mat = mass[None] + kappa * paper_aero(section, k, wake(k))
+        values, vectors = np.linalg.eig(np.linalg.solve(stiff[None], mat))
+        return values, vectors
+
+    ks = np.geomspace(k_max, k_min, n_k)
+    values, vectors = lambdas(ks)
+    n = values.shape[1]
+    order = np.empty((n_k, n), dtype=int)
+    order[0] = np.arange(n)
+    for j in range(1, n_k):
+        prev = values[j - 1, order[j - 1]]
+        cost = abs(prev[:, None] - values[j][None, :]) / abs(prev)[:, None]
+        _, cols = scipy.optimize.linear_sum_assignment(cost)
+        order[j] = cols
+    lam = np.take_along_axis(values, order, axis=1)
+    g = lam.imag / lam.real
+    h = g - g_s
+    unstable_from_rest = bool(np.any((h[0] > 0) & (lam[0].real > 0)))
+    best = None
+    for m in range(n):
+        for j in range(n_k - 1):
+            if lam[j, m].real > 0 and lam[j + 1, m].real > 0 and h[j, m] <= 0 < h[j + 1, m]:
+                u = 1.0 / (ks[j + 1] * np.sqrt(lam[j + 1, m].real))
+                if u <= vmax * (1 + 1e-9) and (best is None or u < best[0]):
+                    best = (u, j, m)
+    u_d = paper_divergence_speed(section)
+    if best is None:
+        return PaperFlutter(
+            math.inf, math.nan, math.nan, np.full(n, np.nan), u_d, unstable_from_rest
+        )
+    _, j, m = best
+    anchor = 0.5 * (lam[j, m] + lam[j + 1, m])
+
+    def branch(k):
+        v, vec = lambdas(k)
+        i = np.argmin(abs(v[0] - anchor))
+        return v[0, i], vec[0, :, i]
+
+    def h_of_k(k):
+        v = branch(k)[0]
+        return v.imag / v.real - g_s
+
+    k_f = scipy.optimize.brentq(h_of_k, ks[j + 1], ks[j], xtol=1e-15, rtol=1e-14)
+    value, vector = branch(k_f)
+    omega = 1.0 / np.sqrt(value.real)
+
+    def speed_of_k(k):
+        return 1.0 / (k * np.sqrt(branch(k)[0].real))
+
+    dk = 1e-6 * k_f
+    slope = (h_of_k(k_f + dk) - h_of_k(k_f - dk)) / (speed_of_k(k_f + dk) - speed_of_k(k_f - dk))
+    return PaperFlutter(
+        omega / k_f, omega, k_f, vector / vector[-1], u_d, unstable_from_rest, float(slope)
+    )
+
+
+class ScanOnset(NamedTuple):
+    speed: float  # inf: no crossing below vmax; nan: unstable at the lowest scanned speed
+    divergence: bool  # the critical eigenvalue is real at the crossing
+    from_rest: bool
+
+
+def state_space_scan_onset(section, lags, vmax, *, n=1500, growth_tolerance=0.0):
+    """Lowest crossing of the state space by a dense NumPy eigenvalue scan, then brentq.
+
+    The state matrix is jaxflutter's (``A(U) = A0 + U A1 + U^2 A2`` from
+    ``statespace.state_matrix_coefficients``), so this checks the onset solver (bracketing,
+    Newton steps, certification), not the model; the scan over ``n`` speeds and the root
+    of ``max Re lambda(U) = growth_tolerance`` are NumPy/SciPy.
+    """
+    from jaxflutter.statespace import state_matrix_coefficients
+
+    a0, a1, a2 = (np.asarray(x) for x in state_matrix_coefficients(section, lags))
+
+    def growth(u):
+        values = np.linalg.eigvals(a0 + u * (a1 + u * a2))
+        return values[np.argmax(values.real)]
+
+    speeds = np.linspace(vmax / n, vmax, n)
+    rates = np.array([growth(u).real for u in speeds]) - growth_tolerance
+    if rates[0] > 0:
+        return ScanOnset(math.nan, False, True)
+    above = np.flatnonzero(rates > 0)
+    if not above.size:
+        return ScanOnset(math.inf, False, False)
+    i = above[0]
+    u = scipy.optimize.brentq(
+        lambda v: growth(v).real - growth_tolerance, speeds[i - 1], speeds[i], xtol=1e-14
+    )
+    lead = growth(u * (1 + 1e-9))
+    return ScanOnset(u, bool(abs(lead.imag) < 1e-8), False)

@@ -4,15 +4,25 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import jax
 import numpy as np
 import pytest
+import scipy.optimize
 
 om = pytest.importorskip("openmdao.api")
 
-from jaxflutter.design import load_design  # noqa: E402
+from jaxflutter.design import (  # noqa: E402
+    design_flutter,
+    design_properties,
+    load_design,
+    to_section,
+)
+from jaxflutter.flutter import DEFAULT_OPTIONS  # noqa: E402
 from jaxflutter.lags import FIT8  # noqa: E402
 from opt.openmdao_component import INPUTS, build_sizing_problem, run_sizing_problem  # noqa: E402
 from opt.sizing import DEFAULT_SIZING, OptStatus, minimum_mass_jit  # noqa: E402
+
+from .conftest import paper_divergence_speed, state_space_scan_onset  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "design.toml"
 BOUNDS = (0.4e-3, 3.0e-3)
@@ -28,11 +38,31 @@ def problem():
 
 
 def test_outputs_at_the_start(problem):
+    """The component's outputs at t = 0.7 mm against independent references:
+
+    * mass per span: rho_s (2 b) t of the uniform plate;
+    * flutter speed: [S], a dense NumPy eigenvalue scan of the rib's state matrix
+      (``state_space_scan_onset``, FIT8, same growth tolerance) refined by brentq, times
+      b omega_alpha -- this checks the component's solve and its units, the
+      design-to-section map having its own tests (tests/test_design.py);
+    * divergence speed: the paper's static limit, Eq. (8)-(11) at k -> 0 in NumPy
+      (``paper_divergence_speed``), times b omega_alpha;
+    * ks_damping < 0: the scan finds every eigenvalue stable up to V_required = 23 m/s.
+    """
+    rib = load_design(EXAMPLE).replace(thickness=0.7e-3)
+    section, scale = to_section(rib), float(design_properties(rib).speed_scale)
+    vmax = 3.0 * 23.0  # the problem's vmax_factor * V_required (m/s)
+    scan = state_space_scan_onset(
+        section, FIT8, vmax / scale, growth_tolerance=DEFAULT_OPTIONS.growth_tolerance
+    )
+    assert not scan.from_rest and not scan.divergence
     assert problem.get_val("mass_per_span")[0] == pytest.approx(1900 * 0.3 * 0.7e-3)
     vf = problem.get_val("flutter_speed")[0]
-    assert 23.0 < vf < 25.0  # 0.7 mm is just above the 0.686 mm optimum
+    assert vf == pytest.approx(scan.speed * scale, rel=1e-9)
+    assert vf > 23.0  # 0.7 mm is just above the optimum: feasible
     assert problem.get_val("flutter_margin")[0] == pytest.approx(vf / 23.0 - 1.0)
-    assert 50.0 < problem.get_val("divergence_speed")[0] < 60.0
+    vd = problem.get_val("divergence_speed")[0]
+    assert vd == pytest.approx(paper_divergence_speed(section) * scale, rel=1e-9)
     assert problem.get_val("ks_damping")[0] < 0.0
 
 
@@ -54,14 +84,32 @@ def test_partials_match_central_differences(problem):
     assert expected <= checked
 
 
-def test_slsqp_finds_the_optax_optimum(problem):
+def _thickness_at_required_speed():
+    """Independent optimum: the mass rho_s 2 b t grows with t and the flutter speed V_F(t) of
+    this rib rises through V_required = 23 m/s once in the bounds, so the minimum-mass
+    thickness is the root of V_F(t) = 23 m/s, found by scipy.optimize.brentq on t (V_F from
+    ``design_flutter``, the solve the component wraps; no optimiser involved)."""
+    rib = load_design(EXAMPLE)
+    solve = jax.jit(lambda t: design_flutter(rib.replace(thickness=t), FIT8, 3.0 * 23.0).speed)
+    return scipy.optimize.brentq(
+        lambda t: float(solve(t)) - 23.0, 0.5e-3, 1.0e-3, xtol=1e-14, rtol=1e-13
+    )
+
+
+def test_slsqp_finds_the_minimum_mass_thickness(problem):
+    """OpenMDAO's SLSQP sizing ends at the brentq root of V_F(t) = V_required (the
+    independent optimum above), with the constraint active; it also agrees with the
+    package's optax sizing (``minimum_mass_jit``: a consistency check of two optimisers)."""
     out = run_sizing_problem(problem)
     assert out["success"]
+    t_ref = _thickness_at_required_speed()
+    assert out["thickness_m"] == pytest.approx(t_ref, rel=1e-6)
+    assert out["mass_per_span_kg_m"] == pytest.approx(1900 * 0.3 * t_ref, rel=1e-6)
+    assert out["flutter_speed_ms"] == pytest.approx(23.0, rel=1e-6)
     rib = load_design(EXAMPLE)
     r = minimum_mass_jit(
         rib, 20.0, 0.15, {"thickness": BOUNDS}, FIT8, options=DEFAULT_SIZING, progress=None
     )
     assert int(r.status) == OptStatus.CONVERGED
     assert out["thickness_m"] == pytest.approx(float(r.variables["thickness"]), rel=1e-6)
-    assert out["flutter_speed_ms"] == pytest.approx(23.0, rel=1e-6)
     assert np.isclose(out["mass_per_span_kg_m"], float(r.mass_per_span), rtol=1e-6)

@@ -3,10 +3,17 @@
 Sources (each test's docstring says which one it asserts):
 
 * [P] Murua, Palacios & Peiro, "Camber effects in the dynamic aeroelasticity of
-  compliant airfoils", J. Fluids Struct. (2010) -- ``shared/paper``: Eq. (16)-(19)
-  (camber alone), Sec. 4.1 (no flutter without the wake), Sec. 4.2 / Figs. 11-12.
-* [M] ``shared/MODEL.md``: a two-term R. T. Jones wake moves the region-A flutter
-  speed by more than 10 % from the exact-C(k) value; a 6-8 term fit stays within 0.1 %.
+  compliant airfoils", J. Fluids Struct. 26 (2010): Eq. (16)-(19) (camber alone),
+  Sec. 4.1 (no flutter without the wake), Sec. 4.2 / Figs. 11-12.
+* [E] The paper's Eq. (3) and (8)-(11), with the two corrections of ``docs/MODEL.md``,
+  re-implemented in NumPy/SciPy in ``conftest.paper_vg_flutter`` (k method, modes tracked
+  with ``scipy.optimize.linear_sum_assignment``, roots by ``brentq``), independently of
+  ``jaxflutter.matrices`` and of the package's V-g, p-k and state-space solvers; any wake
+  C(k) can be put in (SciPy's exact one, or R. T. Jones's from his published coefficients).
+* [M] ``docs/MODEL.md``: a two-term R. T. Jones wake moves the region-A flutter speed by
+  more than 10 % from the exact-C(k) value; a 6-8 term fit must stay within 0.1 %.
+* [S] A dense NumPy eigenvalue scan of jaxflutter's state matrix refined by ``brentq``
+  (``conftest.state_space_scan_onset``): checks the onset solver, not the model.
 * [T] Theodorsen, NACA Report 496 (1935), as written in the textbooks (Bisplinghoff,
   Ashley & Halfman 1955, Sec. 9-6; Fung 1955, Ch. 6; Hodges & Pierce 2011, Sec. 5.5):
   the classical plunge-pitch flutter determinant in Theodorsen's own variables
@@ -20,6 +27,9 @@ Sources (each test's docstring says which one it asserts):
   the example "Aeroelastic Analysis of a Typical Section" of byuflowlab/Aeroelasticity.jl
   (``docs/src/literate/section-stability.jl``), which states that its results match
   Hodges & Pierce's. Two significant figures: asserted to +-0.05.
+
+Tests named ``test_consistency_...`` compare two code paths of the package with each other;
+they are not validation.
 
 Conventions: ``kappa = 1/mu``; ``x_alpha = e - a`` (centre of mass aft of the elastic
 axis, semi-chords); speeds ``V/(b omega_alpha)``; plunge ratio ``omega_h/omega_alpha``.
@@ -41,14 +51,20 @@ import scipy.special
 
 import jaxflutter as jf
 from jaxflutter.divergence import divergence_speed
-from jaxflutter.flutter import Kind, Status, flutter_speed
+from jaxflutter.flutter import DEFAULT_OPTIONS, Kind, Status, flutter_speed
 from jaxflutter.lags import FIT8, JONES, LagApproximation
 from jaxflutter.pk import pk_flutter
 from jaxflutter.section import Section
 from jaxflutter.statespace import QUASI_STEADY
 from jaxflutter.vg import vg_analysis
 
-from .conftest import SECTION_FIELDS
+from .conftest import (
+    SECTION_FIELDS,
+    jones_scipy,
+    paper_divergence_speed,
+    paper_vg_flutter,
+    state_space_scan_onset,
+)
 
 # ---- independent references ----------------------------------------------------------
 
@@ -220,41 +236,82 @@ def solved(name: str):
     )
 
 
-# ---- cross-method agreement -------------------------------------------------------------
+@functools.cache
+def references(name: str):
+    """[E] on every section of a case: exact C(k) and R. T. Jones's published C(k)."""
+    sections, vmax = CASES[name]
+    return dict(
+        exact=[paper_vg_flutter(s, vmax) for s in sections],
+        jones=[paper_vg_flutter(s, vmax, wake=jones_scipy) for s in sections],
+    )
+
+
+#: Required agreement of the fitted-wake state space with the exact-C(k) onset ([M]: 0.1 %).
+FIT_REQUIREMENT = 1e-3
+
+
+def _state_space_tolerance(result):
+    """Where the state-space root sits relative to the neutral point, per section.
+
+    The state-space solve finds ``max Re lambda = growth_tolerance`` (1e-10), which lies
+    ``growth_tolerance / slope`` above the neutral speed; twice that, plus 1e-9 relative for
+    the eigenvalue solves, is what the comparison with a neutral point ([E]) allows.
+    """
+    slope = np.asarray(result.growth_slope)
+    speed = np.asarray(result.speed)
+    return 2.0 * DEFAULT_OPTIONS.growth_tolerance / slope + 1e-9 * speed
+
+
+# ---- against the paper's equations in NumPy -------------------------------------------------
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_pk_vg_and_state_space_fit_agree(name):
-    """At g_s = 0, p-k and V-g (both exact C(k)) give the same flutter point: the p-k
-    linearisation is exact at Re p = 0 (required: 1e-4; measured ~1e-13). The state space
-    with the 8-term lag fit is within 1e-3 of both ([M]: within 0.1 %)."""
+def test_vg_pk_and_state_space_fit_against_numpy_k_method(name):
+    """At g_s = 0, [E] (Eq. 3, 8-11 in NumPy, exact C(k)) gives the flutter point; V-g and
+    p-k (both exact C(k); the p-k linearisation is exact at Re p = 0) must reproduce speed and
+    frequency to 1e-9 (measured ~1e-14: both solve the same neutral condition to round-off).
+    The state space with the 8-term lag fit must be within [M]'s 0.1 %."""
     r = solved(name)
+    ref = references(name)["exact"]
     vg, pk, fit = r["vg"].flutter, r["pk"], r["fit"]
+    u_ref = np.array([x.speed for x in ref])
+    w_ref = np.array([x.frequency for x in ref])
+    assert not any(x.unstable_at_highest_k for x in ref)
     assert not np.any(np.asarray(r["vg"].unstable_at_low_speed))
     assert np.all(np.asarray(vg.kind) == Kind.FLUTTER)
     assert np.all(np.asarray(vg.status) == Status.CONVERGED)
     assert np.all(np.asarray(pk.status) == Status.CONVERGED)
-    u_vg = np.asarray(vg.speed)
-    np.testing.assert_allclose(np.asarray(pk.speed), u_vg, rtol=1e-9)
-    np.testing.assert_allclose(np.asarray(pk.frequency), np.asarray(vg.frequency), rtol=1e-9)
-    np.testing.assert_allclose(np.asarray(fit.speed), u_vg, rtol=1e-3)
-    np.testing.assert_allclose(np.asarray(fit.frequency), np.asarray(vg.frequency), rtol=1e-3)
+    np.testing.assert_allclose(np.asarray(vg.speed), u_ref, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(vg.frequency), w_ref, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(pk.speed), u_ref, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(pk.frequency), w_ref, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(fit.speed), u_ref, rtol=FIT_REQUIREMENT)
+    np.testing.assert_allclose(np.asarray(fit.frequency), w_ref, rtol=FIT_REQUIREMENT)
     assert np.all(np.asarray(fit.kind) == Kind.FLUTTER)
+    assert np.all(np.asarray(fit.status) == Status.CONVERGED)
 
 
-def test_jones_error_matches_its_approximation_error():
-    """R. T. Jones's two-term wake (max |C_J - C| = 1.45e-2) moves the flutter speed by a
-    few per cent (measured: <= 0.8 % except 3.5 % for Fig. 7's x_alpha = 0.2, ratio 1.2),
-    but by more than 10 % in region A (k_F ~ 0.5), as [M] states (measured 12.7 %)."""
-    rel = {}
+def test_jones_state_space_against_numpy_k_method_with_jones_wake():
+    """R. T. Jones's two lag states are, for harmonic motion, exactly his C_J(k); so the
+    state space with JONES must give [E]'s flutter point with C_J(k) written from the
+    published coefficients (NACA Report 681), within the state-space root's offset
+    (``_state_space_tolerance``). [M]: in region A (k_F ~ 0.5) this Jones-wake speed is
+    more than 10 % from the exact-C(k) one ([E] with SciPy's C(k))."""
     for name in CASES:
-        r = solved(name)
-        rel[name] = np.asarray(r["jones"].speed) / np.asarray(r["vg"].flutter.speed) - 1.0
-    assert np.all(np.abs(rel["camber"]) < 0.01)
-    assert np.all(np.abs(rel["plunge-pitch"]) < 0.04)
-    region_a, region_b, region_c = rel["3-dof"]
-    assert abs(region_a) > 0.10 and abs(region_a) < 0.20
-    assert abs(region_b) < 0.01 and abs(region_c) < 0.01
+        r = solved(name)["jones"]
+        ref = references(name)
+        u_jones = np.array([x.speed for x in ref["jones"]])
+        assert np.all(np.asarray(r.status) == Status.CONVERGED)
+        assert np.all(np.asarray(r.kind) == Kind.FLUTTER)
+        assert np.all(np.abs(np.asarray(r.speed) - u_jones) <= _state_space_tolerance(r)), name
+        # The frequency moves with the root's offset too (at most ~5e-7 relative in speed,
+        # region B's shallow slope): 1e-6.
+        np.testing.assert_allclose(
+            np.asarray(r.frequency), [x.frequency for x in ref["jones"]], rtol=1e-6
+        )
+    region_a_jones = references("3-dof")["jones"][0].speed
+    region_a_exact = references("3-dof")["exact"][0].speed
+    assert abs(region_a_jones / region_a_exact - 1.0) > 0.10
 
 
 # ---- camber alone, Eq. (16)-(19) --------------------------------------------------------
@@ -277,6 +334,11 @@ def test_camber_alone_closed_form():
         assert k == pytest.approx(ref_k, rel=1e-9)
         assert speed == pytest.approx(ref_v, rel=1e-9)
         assert speed == pytest.approx((1.14 + 3.91 * kappa) ** -0.5, rel=3e-3)
+    # [E] (the full equations in NumPy) reduces to the closed form on camber alone.
+    for kappa, ref in zip(kappas, references("camber")["exact"], strict=True):
+        ref_k, _, ref_v = camber_closed_form(kappa)
+        assert ref.reduced_frequency == pytest.approx(ref_k, rel=1e-9)
+        assert ref.speed == pytest.approx(ref_v, rel=1e-9)
 
 
 @pytest.mark.parametrize("kappa", [0.05, 0.2, 0.5])
@@ -313,6 +375,9 @@ def test_plunge_pitch_against_theodorsen_determinant():
         )
         got = (float(r.speed[i]), float(r.frequency[i]), float(r.reduced_frequency[i]))
         np.testing.assert_allclose(got, ref, rtol=1e-7)
+        # [E], written from the paper's Eq. (8)-(11), is Theodorsen's determinant here.
+        e = references("plunge-pitch")["exact"][i]
+        np.testing.assert_allclose((e.speed, e.frequency, e.reduced_frequency), ref, rtol=1e-7)
 
 
 def test_hodges_pierce_typical_section():
@@ -333,10 +398,11 @@ _KAPPAS = (0.05, 0.2, 0.5)
 @functools.cache
 def camber_alone_damped():
     """Camber-alone V-g flutter speeds (in omega_delta units) at g_s = 0.5 %, per kappa."""
-    batch = _batch(
-        [jf.thin_plate_section(0.0, k, dofs="camber", structural_damping=_GS) for k in _KAPPAS]
-    )
-    return np.asarray(_VG(batch, 5.0).flutter.speed)
+    return np.asarray(_VG(_batch(camber_alone_sections()), 5.0).flutter.speed)
+
+
+def camber_alone_sections():
+    return [jf.thin_plate_section(0.0, k, dofs="camber", structural_damping=_GS) for k in _KAPPAS]
 
 
 def test_plunge_is_stabilising_fig11():
@@ -356,14 +422,21 @@ def test_plunge_is_stabilising_fig11():
     assert np.all(np.asarray(r.flutter.status) != Status.NOT_CONVERGED)
     assert np.all(speeds >= camber[:, None] * (1.0 - 5e-3))
     assert np.sum(np.isfinite(speeds)) >= 9  # most cases do flutter below V* = 5
+    # Every point against [E] (Eq. 3, 8-11 in NumPy, hysteretic g_s on every dof).
+    ref = np.array([paper_vg_flutter(s, 5.0, g_s=_GS).speed for s in sections])
+    np.testing.assert_allclose(np.asarray(r.flutter.speed), ref, rtol=1e-9)
+    ref_camber = [paper_vg_flutter(s, 5.0, g_s=_GS).speed for s in camber_alone_sections()]
+    np.testing.assert_allclose(camber, ref_camber, rtol=1e-9)
 
 
 def test_pitch_camber_regions_fig12():
     """[P] Sec. 4.2, Fig. 12 (a = 0, g_s = 0.5 %): (i) for omega_delta/omega_alpha <~ 0.4 the
     pitch-camber flutter speed follows camber alone (within 1 %, omega_delta units);
     (ii) 0.4 - 1.4: pitch stabilises (higher speed); (iii) above ~1.4 static divergence
-    comes first -- for kappa = 0.2 and 0.5; at kappa = 0.05 the switch lies between
-    omega_delta/omega_alpha = 2 and 3 (a finding, reported)."""
+    comes first -- for kappa = 0.2 and 0.5. Every onset (speed and kind) is also asserted
+    against [E]: at kappa = 0.05 [E] puts the switch to divergence between
+    omega_delta/omega_alpha = 2 and 3, not at ~1.4 (a documented difference from the
+    paper's reading of its Fig. 12, docs/MODEL.md)."""
     ratios = np.array([0.1, 0.2, 0.3, 1.0, 1.5, 2.0, 3.0])
     sections = [
         jf.thin_plate_section(0.0, k, 1.0, w, dofs="pitch,camber", structural_damping=_GS)
@@ -381,22 +454,30 @@ def test_pitch_camber_regions_fig12():
     assert np.all(flutter[:, ratios == 1.0] > camber * 1.02)  # region (ii) stabilising
     assert np.all(kind[1:, ratios >= 1.5] == Kind.DIVERGENCE)
     assert np.all(kind[:, ratios < 1.5] == Kind.FLUTTER)
-    assert kind[0, ratios == 3.0] == Kind.DIVERGENCE
+    # [E]: the onset, its kind, the flutter speed and the static divergence speed.
+    ref = [paper_vg_flutter(s, 10.0, g_s=_GS) for s in sections]
+    ref_kind = np.array(
+        [Kind.DIVERGENCE if x.divergence_first else Kind.FLUTTER for x in ref]
+    ).reshape(kind.shape)
+    np.testing.assert_array_equal(kind, ref_kind)
+    np.testing.assert_allclose(np.asarray(r.result.speed), [x.onset for x in ref], rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(r.flutter.speed), [x.speed for x in ref], rtol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(r.divergence_speed), [paper_divergence_speed(s) for s in sections], rtol=1e-12
+    )
+    # kappa = 0.05: flutter still first at 2, divergence first at 3 ([E] above).
+    assert ref_kind[0, ratios == 2.0] == Kind.FLUTTER
+    assert ref_kind[0, ratios == 3.0] == Kind.DIVERGENCE
 
 
 # ---- state-space gradients ----------------------------------------------------------------
 
 
-def _random_sections(n, seed=7):
-    """Seeded random 3-dof sections with a clean, converged flutter onset (state space, fit).
-
-    Divergence onsets are left out: there the lead's solver sometimes stops short
-    (status NOT_CONVERGED, speed off by ~1e-5) for neighbouring sections, where a slow
-    lag pole (-U b_1, b_1 = 5e-4) sits next to the divergence root -- reported separately.
-    """
+def _random_draws(n, seed, damping=True):
+    """``n`` seeded random 3-dof sections (every draw, none dropped)."""
     rng = np.random.default_rng(seed)
     out = []
-    while len(out) < n:
+    for _ in range(n):
         a = rng.uniform(-0.3, 0.3)
         s = Section(
             a=a,
@@ -412,15 +493,57 @@ def _random_sections(n, seed=7):
             damping_pitch=rng.uniform(0.005, 0.02),
             damping_camber=rng.uniform(0.005, 0.02),
         )
-        speed, status, kind, slope = _ONSET(s)
-        if (
-            int(status) == Status.CONVERGED
-            and int(kind) == Kind.FLUTTER
-            and np.isfinite(float(speed))
-            and float(slope) > 1e-2
-        ):
-            out.append(s)
+        out.append(
+            s if damping else s.replace(damping_plunge=0.0, damping_pitch=0.0, damping_camber=0.0)
+        )
     return out
+
+
+#: At most this many of the draws made by ``_random_sections`` may end without a CONVERGED
+#: status. Ordinary sections like these must converge; one is allowed for the hard case the
+#: solver documents (a slow lag pole, -U b_1 with b_1 = 5e-4, next to a divergence root),
+#: which an earlier version of this helper dropped silently. More than that is a regression.
+MAX_NOT_CONVERGED = 1
+
+
+def _check_draw(s, vmax=3.0):
+    """One draw: a CONVERGED onset must equal [S] (the dense NumPy scan of the state matrix,
+    same growth tolerance) to 1e-9; anything else must say so in its status. Returns
+    ``(converged, clean_flutter)``."""
+    speed, status, kind, slope = (float(x) for x in _ONSET(s))
+    if int(status) != Status.CONVERGED:
+        return False, False
+    ref = state_space_scan_onset(s, FIT8, vmax, growth_tolerance=DEFAULT_OPTIONS.growth_tolerance)
+    assert not ref.from_rest
+    assert speed == pytest.approx(ref.speed, rel=1e-9), (s, speed, ref)
+    assert (int(kind) == Kind.DIVERGENCE) == ref.divergence
+    return True, int(kind) == Kind.FLUTTER and np.isfinite(speed) and slope > 1e-2
+
+
+def _random_sections(n, seed=7):
+    """The first ``n`` seeded random 3-dof sections with a clean flutter onset (state space,
+    fit): flutter, converged, growth slope > 1e-2 (so that finite differences of the speed
+    are well conditioned). Every draw is checked (``_check_draw``) before it is kept or set
+    aside; the draws that did not converge are counted and bounded by MAX_NOT_CONVERGED."""
+    out, not_converged, draws = [], 0, 0
+    candidates = iter(_random_draws(10 * n, seed))
+    while len(out) < n:
+        s = next(candidates)
+        draws += 1
+        converged, clean = _check_draw(s)
+        not_converged += not converged
+        if clean:
+            out.append(s)
+    assert not_converged <= MAX_NOT_CONVERGED, f"{not_converged} of {draws} draws did not converge"
+    return out
+
+
+def test_random_draws_converge_or_say_so():
+    """[S] on 30 random damped 3-dof sections: every onset that reports CONVERGED is the
+    dense-scan onset (speed to 1e-9, kind); the others carry a non-CONVERGED status, and there
+    are at most MAX_NOT_CONVERGED of them -- never a converged wrong number."""
+    results = [_check_draw(s) for s in _random_draws(30, seed=7)]
+    assert sum(not converged for converged, _ in results) <= MAX_NOT_CONVERGED
 
 
 _SPEED = jax.jit(lambda s: flutter_speed(s, FIT8, 3.0).speed)
@@ -447,8 +570,10 @@ def test_state_space_gradient_matches_central_differences():
             assert abs(g - fd) <= 1e-6 * max(abs(fd), 1e-2 * u0), (field, g, fd)
 
 
-def test_state_space_vmap_grad_equals_loop():
-    """jax.vmap(jax.grad(...)) over a batch of sections equals a Python loop of grads."""
+def test_consistency_state_space_vmap_grad_equals_loop():
+    """Consistency check (two code paths): jax.vmap(jax.grad(...)) over a batch of sections
+    equals a Python loop of grads (the loop itself is checked against central differences
+    above)."""
     sections = _random_sections(3, seed=11)
     batched = jax.jit(jax.vmap(jax.grad(lambda s: flutter_speed(s, FIT8, 3.0).speed)))(
         _batch(sections)
@@ -471,3 +596,114 @@ def test_classical_plunge_pitch_of_figs_14_18_does_not_flutter():
     assert np.all(np.asarray(r.flutter.kind) == Kind.NONE)
     assert np.all(np.asarray(r.result.kind) == Kind.DIVERGENCE)
     np.testing.assert_allclose(np.asarray(r.result.speed), np.sqrt((1.0 / 3.0) / 0.2), rtol=1e-12)
+
+
+# ---- random sections at g_s = 0: the wake fit and the two exact-C(k) solvers -------------------
+
+
+#: [E] on a k grid that reaches k = 3000: it also sees mild instabilities that start near rest.
+_NEAR_REST = dict(k_max=3000.0, n_k=6000)
+_N_RANDOM = 50
+
+
+@functools.cache
+def random_set():
+    """50 seeded random 3-dof sections at g_s = 0 (``_random_draws`` without damping), none
+    dropped: V-g, p-k, the fitted-wake state space, and [E] on a k grid reaching 3000.
+
+    ``regular``: [E]'s lowest neutral point lies at k <= 20, inside FIT8's fitted range; the
+    others start a mild instability near rest (physical at g_s = 0, docs/MODEL.md)."""
+    sections = _random_draws(_N_RANDOM, seed=2026, damping=False)
+    batch, vmax = _batch(sections), 3.0
+    ref = [paper_vg_flutter(s, vmax, **_NEAR_REST) for s in sections]
+    return dict(
+        sections=sections,
+        vg=_VG(batch, vmax),
+        pk=_PK(batch, vmax),
+        fit=_SS(batch, FIT8.amplitudes, FIT8.poles, vmax),
+        ref=ref,
+        regular=np.array([not (x.reduced_frequency > 20.0) for x in ref]),  # NaN: no flutter
+    )
+
+
+@pytest.mark.slow
+def test_random_sections_vg_and_fit_wake_against_exact(record_property):
+    """The random set (``random_set``) against [E]:
+
+    * regular sections: V-g must report CONVERGED with [E]'s onset (speed within [E]'s
+      ``speed_tolerance``: a neutral point placed within 1e-12 of g = 0, plus 1e-9), and the
+      fitted-wake state space must be within [M]'s 0.1 % (FIT_REQUIREMENT);
+    * near-rest sections: V-g must either flag them (a non-CONVERGED status) or give [E]'s
+      speed within the same tolerance -- never a converged wrong number; the fitted-wake
+      state space must find that same near-rest instability, not a later crossing: within
+      10 % of [E] (outside k <= 20 the fit is not held to the 0.1 % requirement; the next
+      crossing of such a section lies several times higher).
+
+    The largest differences are recorded (``record_property``; printed with ``-s``); they are
+    the numbers README and docs/MODEL.md quote, not asserted bounds."""
+    r = random_set()
+    vg, fit, ref, regular = r["vg"], r["fit"], r["ref"], r["regular"]
+    status, u_vg = np.asarray(vg.result.status), np.asarray(vg.result.speed)
+    u_vg_flutter, u_fit = np.asarray(vg.flutter.speed), np.asarray(fit.speed)
+    u_ref = np.array([x.onset for x in ref])  # flutter or divergence, the lower
+    for i, x in enumerate(ref):
+        tol = x.speed_tolerance() if np.isfinite(x.speed) else 0.0
+        if regular[i] or status[i] == Status.CONVERGED:
+            assert status[i] == Status.CONVERGED, i
+            assert abs(u_vg_flutter[i] - x.speed) <= tol or u_vg_flutter[i] == x.speed, i
+            assert u_vg[i] == pytest.approx(x.onset, rel=1e-9, abs=tol), i
+        if not regular[i] and int(fit.status[i]) == Status.CONVERGED:
+            assert u_fit[i] == pytest.approx(x.onset, rel=0.1), i
+    assert np.all(np.asarray(fit.status)[regular] == Status.CONVERGED)
+    np.testing.assert_allclose(u_fit[regular], u_ref[regular], rtol=FIT_REQUIREMENT)
+    near = ~regular
+    u_pk = np.asarray(r["pk"].speed)
+    pk_ok = regular & np.isfinite(u_vg_flutter) & (np.asarray(r["pk"].status) == Status.CONVERGED)
+    pk_ok[list(_PK_WRONG)] = False  # the documented p-k failure (below)
+    measured = {
+        "max_rel_pk_vs_vg": float(np.max(np.abs(u_pk[pk_ok] / u_vg_flutter[pk_ok] - 1))),
+        "n_regular": int(regular.sum()),
+        "max_rel_vg_vs_numpy": float(np.max(np.abs(u_vg[regular] / u_ref[regular] - 1))),
+        "max_rel_fit_vs_exact": float(np.max(np.abs(u_fit[regular] / u_ref[regular] - 1))),
+        "max_rel_fit_vs_exact_near_rest": float(np.max(np.abs(u_fit[near] / u_ref[near] - 1)))
+        if near.any()
+        else 0.0,
+    }
+    for key, value in measured.items():
+        record_property(key, value)
+    print(measured)
+
+
+#: Draw 29 of the random set: p-k reports CONVERGED at U = 1.1736 where the lowest flutter
+#: crossing is U = 1.0772 ([E] and V-g agree to 1e-13; k_F = 0.091, just below the divergence
+#: speed 1.0871). A confident wrong onset of the p-k solver, reported (issue 11); strict, so
+#: that the fix shows.
+_PK_WRONG = {29}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "i",
+    [
+        pytest.param(
+            i,
+            marks=pytest.mark.xfail(strict=True, reason="p-k misses the lowest crossing"),
+        )
+        if i in _PK_WRONG
+        else i
+        for i in range(_N_RANDOM)
+    ],
+)
+def test_random_sections_pk_against_exact(i, record_property):
+    """p-k on each section of the random set: a CONVERGED flutter speed must be [E]'s (within
+    [E]'s ``speed_tolerance``), and on regular sections p-k must converge; anything else must
+    carry a non-CONVERGED status. The p-k - V-g difference is recorded."""
+    r = random_set()
+    x, status = r["ref"][i], int(r["pk"].status[i])
+    u_pk, u_vg = float(r["pk"].speed[i]), float(r["vg"].flutter.speed[i])
+    if r["regular"][i]:
+        assert status == Status.CONVERGED
+    if status == Status.CONVERGED:
+        assert abs(u_pk - x.speed) <= x.speed_tolerance() or u_pk == x.speed
+        if np.isfinite(u_vg) and int(r["vg"].flutter.status[i]) == Status.CONVERGED:
+            record_property("rel_pk_vs_vg", abs(u_pk / u_vg - 1.0))
