@@ -72,6 +72,20 @@ thickness changes). ``[air]``: ``density`` (kg/m^3, > 0, default 1.225).
 (default ``"plunge,pitch,camber"``), ``camber_load`` (``"edge_moment"`` or
 ``"three_point"``), ``camber_stiffness_factor`` (> 0, default 1).
 ``[bounds]`` (optional, for sizing): ``thickness = [t_min, t_max]`` (m).
+
+Checks. Impossible values are errors (``ValueError`` naming the file, table,
+field and range): non-positive lengths, a thickness not in ``(0, b)``,
+``E > 2e12`` Pa (diamond, the stiffest solid, is ~1.1e12), ``rho_s > 2.5e4``
+kg/m^3 (osmium is 2.26e4), a fluid denser than ``1.4e4`` kg/m^3 (mercury is
+1.35e4), and a derived non-dimensional section outside the hard ranges of
+:mod:`jaxflutter.section` (e.g. ``kappa > 1e3``). Values that are possible but
+far outside practice (:data:`PLAUSIBLE`: ``b`` in 1 mm..25 m, ``t/(2b) <=
+0.1``, ``E`` in 1e5..1.2e12 Pa, ``rho_s`` in 30..2.3e4 kg/m^3, ``rho_inf`` in
+1.5e-3..1.1e3 kg/m^3, uncoupled frequencies in 0.01..1e4 Hz, and the derived
+``kappa`` and frequency ratios in their typical ranges) give a
+:class:`UnitWarning` naming the field and the likely slip (``density = 1.9``:
+g/cm^3 given?; ``youngs_modulus = 20``: GPa given?). :func:`check_units` runs
+the same checks on any design.
 """
 
 from __future__ import annotations
@@ -79,7 +93,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
-from collections.abc import Mapping
+import warnings
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -90,15 +105,41 @@ from jaxtyping import Array, ArrayLike, Float, Int
 
 from .flutter import DEFAULT_OPTIONS, FlutterResult, SolverOptions, Status, flutter_speed
 from .lags import LagApproximation
-from .section import DOF_NAMES, Section, check_range, parse_dofs
+from .section import (
+    DOF_NAMES,
+    LIMITS,
+    RangeWarning,
+    Section,
+    _user_stacklevel,
+    check_range,
+    parse_dofs,
+    register_unchecked_pytree,
+)
 from .structure.inertia import section_inertia
 from .structure.plate import LOAD_CASES, interior_camber_stiffness
 
 #: Gauss-Legendre points per linear thickness segment (exact for the cubic ``t^3``).
 _N_GAUSS = 4
 
+#: Upper bounds of the material and fluid (hard errors: no such matter exists).
+#: Diamond, the stiffest solid, has E ~ 1.1e12 Pa; osmium, the densest, 2.26e4
+#: kg/m^3; mercury, the densest liquid at room temperature, 1.35e4 kg/m^3.
+YOUNGS_MODULUS_MAX = 2.0e12
+MATERIAL_DENSITY_MAX = 2.5e4
+FLUID_DENSITY_MAX = 1.4e4
 
-@jax.tree_util.register_dataclass
+
+class UnitWarning(RangeWarning):
+    """A design value that is possible but far outside practice: most likely a unit slip.
+
+    The message names the field, the range met in practice and the likely
+    slip (``g/cm^3`` for ``kg/m^3``, ``GPa`` for ``Pa``, ``mm`` for ``m``).
+    A subclass of :class:`~jaxflutter.section.RangeWarning`, so one filter
+    silences both.
+    """
+
+
+@register_unchecked_pytree
 @dataclasses.dataclass(frozen=True)
 class Design:
     """Dimensional design of a spring-mounted compliant plate section (SI units).
@@ -106,16 +147,21 @@ class Design:
     Numeric fields are pytree leaves: floats or arrays; a batch of designs is
     one ``Design`` whose leaves have a leading batch axis (``thickness`` then
     has shape ``(batch,)`` or ``(batch, n_nodes)``). ``poisson_ratio``,
-    ``camber_load`` and ``dofs`` are static.
+    ``camber_load`` and ``dofs`` are static. Building one checks its concrete
+    values (:meth:`validate`); pytree operations (``tree_map``, ``jit``,
+    ``vmap``, ``grad``) rebuild it without checks, since their leaves may be
+    tracers or gradients. Unit plausibility (:class:`UnitWarning`) is checked
+    by the design-file reader and by :func:`check_units`.
 
     Attributes:
         semi_chord: ``b`` (m), > 0.
         thickness: plate thickness ``t`` (m): a scalar (uniform plate) or nodal
             values, shape ``(n_nodes,)``, ``n_nodes >= 2``, at ``x/b =
-            linspace(-1, 1, n_nodes)`` (leading to trailing edge), linear between.
-        youngs_modulus: ``E`` (Pa), > 0.
-        material_density: ``rho_s`` (kg/m^3), > 0.
-        air_density: ``rho_inf`` (kg/m^3), > 0.
+            linspace(-1, 1, n_nodes)`` (leading to trailing edge), linear
+            between; each in ``(0, b)``.
+        youngs_modulus: ``E`` (Pa), in ``(0, 2e12]``.
+        material_density: ``rho_s`` (kg/m^3), in ``(0, 2.5e4]``.
+        air_density: ``rho_inf`` (kg/m^3) of the fluid, in ``(0, 1.4e4]``.
         plunge_stiffness: ``K_zeta`` (N/m^2: N/m per unit span), > 0 with plunge.
         pitch_stiffness: ``K_alpha`` (N: N m/rad per unit span), > 0 with pitch.
         elastic_axis: ``a``, semi-chords aft of mid-chord, ``|a| < 1``.
@@ -150,6 +196,8 @@ class Design:
             raise ValueError(
                 f"camber_load must be one of {', '.join(LOAD_CASES)}, got {self.camber_load!r}"
             )
+        # Only direct construction and replace() get here (pytree rebuilds do not).
+        self.validate()
 
     def replace(self, **changes: Any) -> Design:
         """A copy with some fields changed (the dataclass is frozen)."""
@@ -159,24 +207,51 @@ class Design:
         return dof in self.dofs
 
     def validate(self) -> Design:
-        """Check concrete fields against their physical ranges; return ``self``.
+        """Check concrete fields against their hard ranges; return ``self``.
+
+        Traced fields are skipped. The ranges: ``semi_chord > 0``, ``thickness`` in
+        ``(0, semi_chord)``, ``youngs_modulus`` in ``(0, 2e12]``, ``poisson_ratio`` in
+        ``(-1, 0.5)``, ``material_density`` in ``(0, 2.5e4]``, ``air_density`` in
+        ``(0, 1.4e4]`` (kg/m^3), springs of active dofs ``> 0``, ``elastic_axis`` in
+        ``(-1, 1)``, ``camber_stiffness_factor > 0``, damping in ``[0, 1)``.
 
         Raises:
             ValueError: naming the first field out of range and its allowed range.
+            TypeError: a field that is not a real number (or array of them).
         """
         check_range("semi_chord (m)", self.semi_chord, 0.0)
         check_range("thickness (m)", self.thickness, 0.0)
         if _is_concrete(self.thickness) and _is_concrete(self.semi_chord):
             t, b = np.asarray(self.thickness, float), np.asarray(self.semi_chord, float)
-            if b.ndim == 0 and np.any(t >= b):
+            # nodal thickness carries one more axis than a batch of semi-chords
+            b_t = b[..., None] if t.ndim == b.ndim + 1 else b
+            try:
+                thick = np.broadcast_to(t >= b_t, np.broadcast_shapes(t.shape, b_t.shape))
+            except ValueError:
+                raise ValueError(
+                    f"thickness (m) of shape {t.shape} does not fit semi_chord of shape {b.shape}"
+                ) from None
+            if np.any(thick):
+                t_bad = np.broadcast_to(t, thick.shape)[thick].ravel()[0]
+                b_bad = np.broadcast_to(b_t, thick.shape)[thick].ravel()[0]
                 raise ValueError(
                     f"thickness (m) must be in (0, semi_chord) for a thin plate, got "
-                    f"{t.max():g} with semi_chord {b:g}"
+                    f"{t_bad:g} with semi_chord {b_bad:g}{_mm_hint(t_bad, b_bad)}"
                 )
-        check_range("youngs_modulus (Pa)", self.youngs_modulus, 0.0)
+        check_range(
+            "youngs_modulus (Pa)", self.youngs_modulus, 0.0, YOUNGS_MODULUS_MAX, high_open=False
+        )
         check_range("poisson_ratio", self.poisson_ratio, -1.0, 0.5)
-        check_range("material_density (kg/m^3)", self.material_density, 0.0)
-        check_range("air_density (kg/m^3)", self.air_density, 0.0)
+        check_range(
+            "material_density (kg/m^3)",
+            self.material_density,
+            0.0,
+            MATERIAL_DENSITY_MAX,
+            high_open=False,
+        )
+        check_range(
+            "air_density (kg/m^3)", self.air_density, 0.0, FLUID_DENSITY_MAX, high_open=False
+        )
         if self.has("plunge"):
             check_range("plunge_stiffness (N/m^2)", self.plunge_stiffness, 0.0)
         if self.has("pitch"):
@@ -186,6 +261,11 @@ class Design:
         for name in ("damping_plunge", "damping_pitch", "damping_camber"):
             check_range(name, getattr(self, name), 0.0, 1.0, low_open=False)
         return self
+
+
+def _mm_hint(t: float, b: float) -> str:
+    """`` (mm given? ...)`` when a thickness read as millimetres would fit the chord."""
+    return " (mm given? thickness is in m)" if 0.0 < t * 1e-3 < b else ""
 
 
 def _is_concrete(x: Any) -> bool:
@@ -464,6 +544,210 @@ def design_divergence_speed(design: Design) -> Float[Array, ""]:
     return jnp.where(finite, jnp.where(finite, u, 1.0) * p.speed_scale, jnp.inf)
 
 
+# --- unit plausibility ------------------------------------------------------------------------
+
+#: Ranges met in practice, outside which a value more likely carries a unit slip
+#: (:class:`UnitWarning`): lengths in m, E in Pa, densities in kg/m^3.
+PLAUSIBLE: dict[str, tuple[float, float]] = {
+    "semi_chord": (1e-3, 25.0),  # a 2 mm chord to a 50 m one
+    "thickness_ratio": (0.0, 0.1),  # t / (2 b): a thin plate
+    "youngs_modulus": (1e5, 1.2e12),  # soft elastomers to diamond
+    "material_density": (30.0, 2.3e4),  # structural foams to osmium
+    "air_density": (1.5e-3, 1.1e3),  # air at ~42 km to sea water
+    "frequency_hz": (1e-2, 1e4),  # uncoupled frequency of an active dof
+}
+
+_FIELD_NAMES = {
+    "semi_chord": "semi_chord",
+    "thickness": "thickness",
+    "youngs_modulus": "youngs_modulus",
+    "material_density": "material_density",
+    "air_density": "air_density",
+    "plunge_stiffness": "plunge_stiffness",
+    "pitch_stiffness": "pitch_stiffness",
+}
+
+
+def _concrete_values(x: Any) -> np.ndarray | None:
+    return np.asarray(x, dtype=float) if _is_concrete(x) else None
+
+
+def check_units(
+    design: Design, *, names: Mapping[str, str] | None = None, warn: bool = True
+) -> list[str]:
+    """Warn about design values that are possible but far outside practice (unit slips).
+
+    Checks the inputs against :data:`PLAUSIBLE` and the derived values: the
+    uncoupled frequencies of the active dofs (Hz) and the section's ``kappa``
+    and frequency ratios against their typical ranges
+    (:data:`~jaxflutter.section.LIMITS`). Each message names the field, the
+    range met in practice and the likely slip, e.g. ``material density 1.9
+    kg/m^3 is below any structural solid (30..2.3e4 kg/m^3): g/cm^3 given?``.
+    Traced values are skipped.
+
+    Args:
+        design: one concrete design (arrays are checked elementwise).
+        names: display names of the fields (the design-file reader passes
+            ``"rib.toml: [material] density"`` and so on).
+        warn: emit each message as a :class:`UnitWarning`.
+
+    Returns:
+        The messages (empty when everything is plausible).
+    """
+    name = dict(_FIELD_NAMES, **(names or {}))
+    messages: list[str] = []
+    b = _concrete_values(design.semi_chord)
+    t = _concrete_values(design.thickness)
+    e = _concrete_values(design.youngs_modulus)
+    rho_s = _concrete_values(design.material_density)
+    rho_f = _concrete_values(design.air_density)
+    if b is not None:
+        lo, hi = PLAUSIBLE["semi_chord"]
+        if np.max(b) > hi:
+            messages.append(
+                f"{name['semi_chord']} = {np.max(b):g} m is longer than the half chord of any "
+                f"wing ({lo:g}..{hi:g} m): mm given?"
+            )
+        elif np.min(b) < lo:
+            messages.append(
+                f"{name['semi_chord']} = {np.min(b):g} m is below a 2 mm chord "
+                f"({lo:g}..{hi:g} m met in practice)"
+            )
+    if b is not None and t is not None:
+        b_t = b[..., None] if t.ndim == b.ndim + 1 else b
+        ratio = t / (2.0 * b_t)
+        hi = PLAUSIBLE["thickness_ratio"][1]
+        if np.max(ratio) > hi:
+            messages.append(
+                f"{name['thickness']} = {np.max(t):g} m is {np.max(ratio):.3g} of the chord "
+                f"(t/(2b) <= {hi:g} for a thin plate): mm given?"
+            )
+    if e is not None:
+        lo, hi = PLAUSIBLE["youngs_modulus"]
+        if np.min(e) < lo:
+            v = float(np.min(e))
+            slip = "GPa given?" if v <= 1.2e3 else "MPa given?"
+            messages.append(
+                f"{name['youngs_modulus']} E = {v:g} Pa is below any structural solid "
+                f"({lo:g}..{hi:g} Pa, soft elastomers to diamond): {slip}"
+            )
+        elif np.max(e) > hi:
+            messages.append(
+                f"{name['youngs_modulus']} E = {np.max(e):g} Pa is stiffer than diamond "
+                f"({lo:g}..{hi:g} Pa)"
+            )
+    if rho_s is not None:
+        lo, hi = PLAUSIBLE["material_density"]
+        if np.min(rho_s) < lo:
+            v = float(np.min(rho_s))
+            slip = ": g/cm^3 given?" if v <= 23.0 else ""
+            messages.append(
+                f"{name['material_density']} {v:g} kg/m^3 is below any structural solid "
+                f"({lo:g}..{hi:g} kg/m^3, foams to osmium){slip}"
+            )
+        elif np.max(rho_s) > hi:
+            messages.append(
+                f"{name['material_density']} {np.max(rho_s):g} kg/m^3 is denser than osmium "
+                f"({lo:g}..{hi:g} kg/m^3)"
+            )
+    if rho_f is not None:
+        lo, hi = PLAUSIBLE["air_density"]
+        if np.min(rho_f) < lo:
+            messages.append(
+                f"{name['air_density']} {np.min(rho_f):g} kg/m^3 is below air at 42 km "
+                f"({lo:g}..{hi:g} kg/m^3, air to sea water): g/cm^3 given? (sea-level air "
+                "is 1.225e-3 g/cm^3)"
+            )
+        elif np.max(rho_f) > hi:
+            messages.append(
+                f"{name['air_density']} {np.max(rho_f):g} kg/m^3 is denser than sea water "
+                f"({lo:g}..{hi:g} kg/m^3): g/m^3 given? (sea-level air is 1225 g/m^3)"
+            )
+    leaves = jax.tree_util.tree_leaves(design)
+    if all(_is_concrete(x) for x in leaves):
+        messages += _derived_messages(design, name)
+    if warn:
+        for message in messages:
+            warnings.warn(message, UnitWarning, stacklevel=_user_stacklevel())
+    return messages
+
+
+def _derived_messages(design: Design, name: Mapping[str, str]) -> list[str]:
+    """Implausible derived values: uncoupled frequencies (Hz), kappa and frequency ratios."""
+    with np.errstate(all="ignore"):
+        p = design_properties(design)
+    messages = []
+    hz = 1.0 / (2.0 * math.pi)
+    sources = {
+        "plunge": f"{name['plunge_stiffness']} (N/m^2) and the mass",
+        "pitch": f"{name['pitch_stiffness']} (N m/rad per m) and the mass",
+        "camber": f"{name['youngs_modulus']} (Pa), {name['thickness']} (m) and the mass",
+    }
+    freqs = {
+        "plunge": p.plunge_frequency,
+        "pitch": p.pitch_frequency,
+        "camber": p.camber_frequency,
+    }
+    lo, hi = PLAUSIBLE["frequency_hz"]
+    for dof in design.dofs:
+        f = np.asarray(freqs[dof]) * hz
+        if np.any((f < lo) | (f > hi)):
+            v = float(np.min(f) if np.min(f) < lo else np.max(f))
+            messages.append(
+                f"the uncoupled {dof} frequency {v:g} Hz is outside {lo:g}..{hi:g} Hz: check "
+                f"the units of {sources[dof]}"
+            )
+    mass_inputs = (
+        f"{name['material_density']} (kg/m^3), {name['thickness']} (m), "
+        f"{name['semi_chord']} (m) and {name['air_density']} (kg/m^3)"
+    )
+    kappa = np.asarray(p.kappa)
+    lo, hi = LIMITS["kappa"].typical
+    if np.any((kappa < lo) | (kappa > hi)):
+        v = float(np.max(kappa) if np.max(kappa) > hi else np.min(kappa))
+        m = float(np.ravel(np.asarray(p.mass_per_span))[0])
+        side = "lighter than" if v > hi else "heavier than"
+        messages.append(
+            f"the derived kappa = pi rho_inf b^2 / m = {v:.3g} is outside {lo:g}..{hi:g}: the "
+            f"structure (m = {m:.3g} kg/m) is far {side} the air around the chord; check the "
+            f"units of {mass_inputs}"
+        )
+    ratios = {
+        "plunge": (p.plunge_frequency, "plunge_frequency_ratio"),
+        "camber": (p.camber_frequency, "camber_frequency_ratio"),
+    }
+    reference = "pitch" if design.has("pitch") else "camber" if design.has("camber") else "plunge"
+    for dof, (w, field) in ratios.items():
+        if dof not in design.dofs or dof == reference:
+            continue
+        r = np.asarray(w / p.reference_frequency)
+        lo, hi = LIMITS[field].typical
+        if np.any((r < lo) | (r > hi)):
+            v = float(np.max(r) if np.max(r) > hi else np.min(r))
+            messages.append(
+                f"the derived {LIMITS[field].label} = omega_{dof}/omega_{reference} = {v:.3g} is "
+                f"outside {lo:g}..{hi:g}: check the units of {sources[dof]} and of "
+                f"{sources[reference]}"
+            )
+    return messages
+
+
+def _check_derived_section(design: Design, where: str, slips: Sequence[str]) -> None:
+    """Raise ``ValueError`` (with file context) if the design's section is out of range."""
+    with warnings.catch_warnings():
+        # check_units already said what is unusual, in the design's own terms
+        warnings.simplefilter("ignore", RangeWarning)
+        try:
+            to_section(design)
+        except ValueError as err:
+            cause = f"; likely cause: {slips[0]}" if slips else ""
+            raise ValueError(
+                f"{where}: the design's non-dimensional section is out of range: {err} "
+                f"(lengths in m, E in Pa, densities in kg/m^3, springs in N/m^2 and "
+                f"N m/rad per m){cause}"
+            ) from None
+
+
 # --- design files ------------------------------------------------------------------------------
 
 
@@ -489,9 +773,9 @@ _TABLES: dict[str, dict[str, str]] = {
         "elastic_axis": "elastic axis a, semi-chords aft of mid-chord, in (-1, 1)",
     },
     "material": {
-        "youngs_modulus": "Young's modulus E in Pa, > 0",
+        "youngs_modulus": "Young's modulus E in Pa, in (0, 2e12]",
         "poisson_ratio": "Poisson's ratio nu in (-1, 0.5)",
-        "density": "material density rho_s in kg/m^3, > 0",
+        "density": "material density rho_s in kg/m^3, in (0, 2.5e4]",
     },
     "springs": {
         "plunge_stiffness": "plunge spring K_zeta per unit span in N/m^2, > 0",
@@ -499,7 +783,7 @@ _TABLES: dict[str, dict[str, str]] = {
         "pitch_stiffness": "pitch spring K_alpha per unit span in N m/rad per m, > 0",
         "pitch_frequency_hz": "uncoupled pitch frequency in Hz of the nominal design, > 0",
     },
-    "air": {"density": "air density rho_inf in kg/m^3, > 0"},
+    "air": {"density": "air (fluid) density rho_inf in kg/m^3, in (0, 1.4e4]"},
     "damping": {
         "all": "hysteretic structural damping g of every dof, in [0, 1)",
         "plunge": "hysteretic damping g of plunge, in [0, 1)",
@@ -548,6 +832,7 @@ class _Reader:
         high: float = math.inf,
         *,
         low_open: bool = True,
+        high_open: bool = True,
     ) -> float:
         if not self.has(table, key):
             if default is None:
@@ -556,7 +841,9 @@ class _Reader:
         value = self.data[table][key]
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"{self.name(table, key)} must be a number, got {value!r}")
-        check_range(self.name(table, key), float(value), low, high, low_open=low_open)
+        check_range(
+            self.name(table, key), float(value), low, high, low_open=low_open, high_open=high_open
+        )
         return float(value)
 
     def string(self, table: str, key: str, default: str) -> str:
@@ -564,6 +851,19 @@ class _Reader:
         if not isinstance(value, str):
             raise ValueError(f"{self.name(table, key)} must be a string, got {value!r}")
         return value
+
+
+def _file_names(r: _Reader) -> dict[str, str]:
+    """Display names of the design fields in a design file's terms (for messages)."""
+    return {
+        "semi_chord": f"{r.where}: [geometry] semi_chord",
+        "thickness": f"{r.where}: [geometry] thickness",
+        "youngs_modulus": f"{r.where}: [material] youngs_modulus",
+        "material_density": f"{r.where}: [material] density",
+        "air_density": f"{r.where}: [air] density",
+        "plunge_stiffness": f"{r.where}: [springs] plunge_stiffness or plunge_frequency_hz",
+        "pitch_stiffness": f"{r.where}: [springs] pitch_stiffness or pitch_frequency_hz",
+    }
 
 
 def design_from_dict(data: Mapping[str, Any], where: str = "<dict>") -> DesignFile:
@@ -591,13 +891,18 @@ def design_from_dict(data: Mapping[str, Any], where: str = "<dict>") -> DesignFi
     for v in values:
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise ValueError(f"{thick_name} must be numbers, got {v!r}")
-        check_range(thick_name, float(v), 0.0, b)
+        try:
+            check_range(thick_name, float(v), 0.0, b)
+        except ValueError as err:
+            raise ValueError(f"{err}{_mm_hint(float(v), b)}") from None
     thickness: Any = float(values[0]) if not isinstance(raw, list) else np.asarray(values, float)
     a = r.number("geometry", "elastic_axis", 0.0, -1.0, 1.0)
-    youngs = r.number("material", "youngs_modulus", low=0.0)
+    youngs = r.number(
+        "material", "youngs_modulus", low=0.0, high=YOUNGS_MODULUS_MAX, high_open=False
+    )
     nu = r.number("material", "poisson_ratio", 0.3, -1.0, 0.5)
-    rho_s = r.number("material", "density", low=0.0)
-    rho_inf = r.number("air", "density", 1.225, low=0.0)
+    rho_s = r.number("material", "density", low=0.0, high=MATERIAL_DENSITY_MAX, high_open=False)
+    rho_inf = r.number("air", "density", 1.225, low=0.0, high=FLUID_DENSITY_MAX, high_open=False)
     damping = {}
     g_all = r.number("damping", "all", 0.0, 0.0, 1.0, low_open=False)
     for dof in DOF_NAMES:
@@ -656,7 +961,8 @@ def design_from_dict(data: Mapping[str, Any], where: str = "<dict>") -> DesignFi
             inertia = float(p.mass_per_span if dof == "plunge" else p.pitch_inertia)
             stiff[dof] = omega * omega * inertia
     design = design.replace(plunge_stiffness=stiff["plunge"], pitch_stiffness=stiff["pitch"])
-    design.validate()
+    slips = check_units(design, names=_file_names(r))
+    _check_derived_section(design, where, slips)
 
     bounds = None
     if r.has("bounds", "thickness"):
@@ -729,6 +1035,8 @@ def design_summary(design: Design) -> dict[str, Any]:
 
 
 __all__ = [
+    "PLAUSIBLE",
+    "UnitWarning",
     "Design",
     "DesignFile",
     "DesignFlutter",
@@ -739,6 +1047,7 @@ __all__ = [
     "design_from_section",
     "design_properties",
     "design_summary",
+    "check_units",
     "load_design",
     "mean_cube_thickness_ratio",
     "normalised_camber_stiffness",

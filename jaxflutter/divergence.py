@@ -6,7 +6,7 @@ import jax.numpy as jnp
 from jaxtyping import Array
 
 from .matrices import static_aero_stiffness, stiffness_matrix
-from .section import Section
+from .section import Section, valid_mask
 
 
 def divergence_speeds(section: Section) -> Array:
@@ -14,14 +14,21 @@ def divergence_speeds(section: Section) -> Array:
 
     ``K q = U^2 Q(0) q`` has a real solution ``U = mu^{-1/2}`` for each real,
     positive eigenvalue ``mu`` of ``K^{-1} Q(0)``.
+
+    Raises:
+        ValueError: a concrete section outside the ranges of
+            :meth:`~jaxflutter.section.Section.validate`. A traced invalid section
+            (``jit``/``vmap``) gives NaN speeds instead of plausible ones.
     """
+    section.validate()
+    valid = valid_mask(section)
     mu = jnp.linalg.eigvals(
         jnp.linalg.solve(stiffness_matrix(section), static_aero_stiffness(section))
     )
     real = jnp.abs(jnp.imag(mu)) <= 1e-9 * jnp.maximum(jnp.abs(mu), 1e-300)
     ok = real & (jnp.real(mu) > 0)
     safe = jnp.where(ok, jnp.real(mu), 1.0)
-    return jnp.sort(jnp.where(ok, 1.0 / jnp.sqrt(safe), jnp.inf))
+    return jnp.where(valid, jnp.sort(jnp.where(ok, 1.0 / jnp.sqrt(safe), jnp.inf)), jnp.nan)
 
 
 def divergence_speed(section: Section) -> Array:
@@ -33,6 +40,10 @@ def divergence_speed(section: Section) -> Array:
     Every wake model shares this value, since ``C(0) = 1`` for all of them.
 
     Returns:
-        Scalar; ``+inf`` when no real positive ``mu`` exists.
+        Scalar; ``+inf`` when no real positive ``mu`` exists, NaN for a traced
+        invalid section.
+
+    Raises:
+        ValueError: a concrete section out of range.
     """
     return divergence_speeds(section)[0]

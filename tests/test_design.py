@@ -13,6 +13,7 @@ import pytest
 
 from jaxflutter.design import (
     Design,
+    UnitWarning,
     design_divergence_speed,
     design_flutter,
     design_from_dict,
@@ -24,7 +25,7 @@ from jaxflutter.design import (
     to_section,
 )
 from jaxflutter.divergence import divergence_speed
-from jaxflutter.flutter import DEFAULT_OPTIONS, Status, flutter_speed
+from jaxflutter.flutter import DEFAULT_OPTIONS, Kind, Status, flutter_speed
 from jaxflutter.lags import FIT8
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "design.toml"
@@ -65,8 +66,36 @@ def test_example_file_values(rib):
     assert float(p.camber_stiffness) == pytest.approx(16.0 / 3.0 * 20e9 * eps**3, rel=1e-12)
     assert float(p.kappa) == pytest.approx(math.pi * 1.225 * 0.15**2 / m, rel=1e-12)
     assert read_design_file(EXAMPLE).thickness_bounds == (0.4e-3, 3.0e-3)
+
+
+def _dense_scan_onset(section, lags, vmax, n=2000):
+    """Lowest ``U`` with ``max Re eig A(U) = 0``: NumPy eigenvalues of the state matrix on a
+    dense grid, the first sign change refined by SciPy's ``brentq`` (independent of the solver)."""
+    import scipy.optimize
+
+    from jaxflutter.statespace import state_matrix
+
+    def growth(u):
+        return np.max(np.linalg.eigvals(np.asarray(state_matrix(section, u, lags))).real)
+
+    speeds = np.linspace(vmax / n, vmax, n)
+    matrices = np.asarray(jax.vmap(lambda u: state_matrix(section, u, lags))(speeds))
+    g = np.linalg.eigvals(matrices).real.max(axis=1)
+    assert g[0] < 0, "unstable from rest"
+    i = int(np.flatnonzero(g > 0)[0])
+    return scipy.optimize.brentq(growth, speeds[i - 1], speeds[i], xtol=1e-13)
+
+
+def test_example_flutter_speed_against_dense_scan(rib):
+    """V_F (m/s) of the example rib = (NumPy dense-scan onset of the same section) x b omega_alpha,
+    with omega_alpha = sqrt(K_alpha / (m b^2 r_alpha^2)) by hand (not a band around the output)."""
+    b, a, m = 0.15, -0.2, 1900.0 * 0.30 * 1.0e-3
+    w_alpha = math.sqrt(300.0 / (m * b * b * (1.0 / 3.0 + a * a)))
+    u_scan = _dense_scan_onset(to_section(rib), FIT8, 100.0 / (b * w_alpha))
     r = design_flutter(rib, FIT8, 100.0, OPTIONS)
-    assert int(r.status) == Status.CONVERGED and 10.0 < float(r.speed) < 60.0
+    assert int(r.status) == Status.CONVERGED and int(r.kind) == Kind.FLUTTER
+    # the solver's root is max Re lambda = 1e-10, the scan's 0: 1e-10/slope apart
+    assert float(r.speed) == pytest.approx(u_scan * b * w_alpha, rel=1e-7)
 
 
 def test_section_fields_from_hand_formulas(rib):
@@ -220,14 +249,14 @@ def test_nodal_thickness_in_file():
     ("changes", "words"),
     [
         ({"geometry.semi_chord": None}, ["[geometry] semi_chord", "missing", "> 0"]),
-        ({"material.youngs_modulus": -1.0}, ["[material] youngs_modulus", "(0, inf)"]),
+        ({"material.youngs_modulus": -1.0}, ["[material] youngs_modulus", "(0, 2e+12]"]),
         ({"material.poisson_ratio": 0.6}, ["[material] poisson_ratio", "(-1, 0.5)"]),
         ({"material.density": "heavy"}, ["[material] density", "must be a number"]),
         ({"geometry.thickness": 0.2}, ["[geometry] thickness", "(0, 0.15)"]),
         ({"geometry.thickness": [1e-3]}, ["[geometry] thickness", ">= 2 nodal values"]),
         ({"geometry.elastic_axis": 1.5}, ["[geometry] elastic_axis", "(-1, 1)"]),
         ({"damping.all": 1.0}, ["[damping] all", "[0, 1)"]),
-        ({"air.density": 0.0}, ["[air] density", "(0, inf)"]),
+        ({"air.density": 0.0}, ["[air] density", "(0, 14000]"]),
         ({"springs.pitch_stiffness": None}, ["pitch_stiffness", "pitch_frequency_hz", "missing"]),
         ({"springs.pitch_frequency_hz": 10.0}, ["either pitch_stiffness or pitch_frequency_hz"]),
         ({"material.young": 1.0}, ["unknown field [material] young", "youngs_modulus"]),
@@ -287,3 +316,104 @@ def test_flutter_from_design_dict():
         flutter_from_design(str(EXAMPLE), "fit", -1.0)
     with pytest.raises(ValueError, match="exact"):
         flutter_from_design(str(EXAMPLE), "exact", 100.0)
+
+
+# ---- unit slips and impossible values -------------------------------------------------------
+
+
+def _load(changes):
+    """``design_from_dict`` of the changed example, with every warning recorded."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        try:
+            result = design_from_dict(_tables(**changes), "rib.toml")
+        except ValueError as err:
+            result = err
+    return result, [w for w in record if issubclass(w.category, UnitWarning)]
+
+
+def test_example_file_gives_no_unit_warning():
+    result, warned = _load({})
+    assert not isinstance(result, Exception) and warned == []
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "slip"),
+    [
+        # 1.9 g/cm^3 glass/epoxy: m = 5.7e-4 kg/m, kappa = pi 1.225 0.15^2 / m ~ 152
+        ({"material.density": 1.9}, "[material] density", "g/cm^3 given?"),
+        ({"material.youngs_modulus": 20.0}, "[material] youngs_modulus", "GPa given?"),
+        ({"material.youngs_modulus": 20e3}, "[material] youngs_modulus", "MPa given?"),
+        ({"geometry.semi_chord": 150.0}, "[geometry] semi_chord", "mm given?"),
+        ({"air.density": 1225.0}, "[air] density", "g/m^3 given?"),
+        ({"air.density": 1.225e-3}, "[air] density", "g/cm^3 given?"),
+        ({"geometry.thickness": 0.05}, "[geometry] thickness", "mm given?"),
+    ],
+)
+def test_unit_slips_warn_naming_field_and_slip(changes, field, slip):
+    """A value in the wrong unit gives a UnitWarning naming the field and the likely slip
+    (and, where the derived section leaves its hard range, an error that quotes it)."""
+    result, warned = _load(changes)
+    messages = [str(w.message) for w in warned]
+    assert any(field in m and slip in m for m in messages), messages
+    if isinstance(result, Exception):
+        assert slip in str(result)  # the error names the likely cause
+
+
+def test_wrong_density_unit_flags_the_derived_kappa():
+    """density = 1.9 (g/cm^3): kappa = pi rho b^2 / (rho_s b 2 t) by hand ~ 152, outside the
+    typical range: its warning names kappa and the fields that make it."""
+    kappa = math.pi * 1.225 * 0.15**2 / (1.9 * 0.30 * 1.0e-3)
+    result, warned = _load({"material.density": 1.9})
+    assert float(design_properties(result.design).kappa) == pytest.approx(kappa, rel=1e-12)
+    assert any("kappa" in str(w.message) and f"{kappa:.3g}" in str(w.message) for w in warned)
+
+
+@pytest.mark.parametrize(
+    ("changes", "words"),
+    [
+        ({"material.youngs_modulus": 3e12}, ["[material] youngs_modulus", "(0, 2e+12]"]),
+        ({"material.density": 3e4}, ["[material] density", "(0, 25000]"]),
+        ({"air.density": 2e4}, ["[air] density", "(0, 14000]"]),
+        ({"geometry.thickness": 1.0}, ["[geometry] thickness", "mm given?"]),
+        # density 1.9e-3 (g/m^3?): kappa ~ 1.5e5 > 1e3
+        ({"material.density": 1.9e-3}, ["non-dimensional section", "kappa", "[material] density"]),
+        # E = 20 Pa: omega_delta / omega_alpha ~ 3.5e-5 < 1e-2
+        ({"material.youngs_modulus": 20.0}, ["camber_frequency_ratio", "youngs_modulus"]),
+    ],
+)
+def test_impossible_values_are_errors(changes, words):
+    result, _ = _load(changes)
+    assert isinstance(result, ValueError)
+    message = str(result)
+    assert message.startswith("rib.toml: ")
+    for word in words:
+        assert word in message, message
+
+
+def test_design_construction_is_checked(rib):
+    """Design(...) and replace() check concrete values; pytree rebuilds (grad) do not."""
+    with pytest.raises(ValueError, match="semi_chord"):
+        rib.replace(semi_chord=-0.1)
+    with pytest.raises(ValueError, match="material_density"):
+        rib.replace(material_density=1e5)
+    with pytest.raises(TypeError, match="youngs_modulus"):
+        rib.replace(youngs_modulus="20 GPa")
+    with pytest.raises(ValueError, match="thickness"):
+        rib.replace(thickness=jnp.array([1e-3, 0.2]))
+    leaves, treedef = jax.tree_util.tree_flatten(rib)
+    negative = jax.tree_util.tree_unflatten(treedef, [-1.0] * len(leaves))
+    assert negative.semi_chord == -1.0  # e.g. a cotangent: not a design to check
+
+
+def test_check_units_on_a_direct_design(rib):
+    from jaxflutter.design import check_units
+
+    assert check_units(rib, warn=False) == []
+    with pytest.warns(UnitWarning) as record:
+        messages = check_units(rib.replace(material_density=1.9))
+    assert [str(w.message) for w in record] == messages
+    assert "material_density 1.9 kg/m^3" in messages[0] and "g/cm^3 given?" in messages[0]
+    assert any("kappa" in m for m in messages)
