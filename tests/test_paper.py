@@ -128,19 +128,23 @@ def test_table1_row_wd02_wz05_is_the_model_not_the_solver():
 def test_table1_row_wd08_wz1_lowest_crossing_is_near_rest():
     """The documented way row B&C (0.8, 1) differs: at g_s = 0 its lowest crossing is a mild
     instability near zero speed. [E] on a k grid reaching 3000 finds the neutral point
-    below U = 0.01; the state space (8-term fit) reports a CONVERGED onset below 0.01 that
-    is the dense NumPy scan's [S] (to 1e-9). The two differ by a few per cent (the fit is
-    made for k <= 20; this point sits at k ~ 570), which is why it is no flutter answer."""
+    below U = 0.01 (at k > 20). The state space (8-term fit) has its neutral point there too:
+    the dense NumPy scan [S] at max Re lambda = 0 gives [E]'s speed within the 0.1 % wake
+    requirement. The solver reports a CONVERGED onset below 0.01 that is [S]'s root of
+    max Re lambda = growth_tolerance (1e-10; to 1e-9 relative or absolute, 10x the solver's
+    step tolerance); on this flat crossing that root lies ~4 % above the neutral point."""
     section = jf.thin_plate_section(0.0, 0.2, 1.0, 0.8)
     ref = paper_vg_flutter(section, 2.0, k_max=3000.0, n_k=8000)
     assert ref.speed < 0.01 and ref.reduced_frequency > 20.0
+    neutral = state_space_scan_onset(section, FIT8, 2.0, n=3000)
+    assert neutral.speed == pytest.approx(ref.speed, rel=1e-3)
     result, _ = _table1_vector(0.8, 1.0)
     scan = state_space_scan_onset(
         section, FIT8, 2.0, n=3000, growth_tolerance=DEFAULT_OPTIONS.growth_tolerance
     )
     assert int(result.status) == Status.CONVERGED
     assert float(result.speed) < 0.01
-    assert float(result.speed) == pytest.approx(scan.speed, rel=1e-9)
+    assert float(result.speed) == pytest.approx(scan.speed, rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.slow

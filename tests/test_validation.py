@@ -269,8 +269,9 @@ def _state_space_tolerance(result):
 def test_vg_pk_and_state_space_fit_against_numpy_k_method(name):
     """At g_s = 0, [E] (Eq. 3, 8-11 in NumPy, exact C(k)) gives the flutter point; V-g and
     p-k (both exact C(k); the p-k linearisation is exact at Re p = 0) must reproduce speed and
-    frequency to 1e-9 (measured ~1e-14: both solve the same neutral condition to round-off).
-    The state space with the 8-term lag fit must be within [M]'s 0.1 %."""
+    frequency within [E]'s ``speed_tolerance`` (a neutral point placed within 1e-12 of g = 0,
+    plus 1e-9 relative; measured ~1e-14 at dbc5233). The state space with the 8-term lag fit
+    must be within [M]'s 0.1 %."""
     r = solved(name)
     ref = references(name)["exact"]
     vg, pk, fit = r["vg"].flutter, r["pk"], r["fit"]
@@ -281,10 +282,10 @@ def test_vg_pk_and_state_space_fit_against_numpy_k_method(name):
     assert np.all(np.asarray(vg.kind) == Kind.FLUTTER)
     assert np.all(np.asarray(vg.status) == Status.CONVERGED)
     assert np.all(np.asarray(pk.status) == Status.CONVERGED)
-    np.testing.assert_allclose(np.asarray(vg.speed), u_ref, rtol=1e-9)
-    np.testing.assert_allclose(np.asarray(vg.frequency), w_ref, rtol=1e-9)
-    np.testing.assert_allclose(np.asarray(pk.speed), u_ref, rtol=1e-9)
-    np.testing.assert_allclose(np.asarray(pk.frequency), w_ref, rtol=1e-9)
+    rtol = np.array([x.speed_tolerance() for x in ref]) / u_ref
+    for method in (vg, pk):
+        assert np.all(np.abs(np.asarray(method.speed) / u_ref - 1) <= rtol)
+        assert np.all(np.abs(np.asarray(method.frequency) / w_ref - 1) <= rtol)
     np.testing.assert_allclose(np.asarray(fit.speed), u_ref, rtol=FIT_REQUIREMENT)
     np.testing.assert_allclose(np.asarray(fit.frequency), w_ref, rtol=FIT_REQUIREMENT)
     assert np.all(np.asarray(fit.kind) == Kind.FLUTTER)
@@ -515,7 +516,8 @@ def _check_draw(s, vmax=3.0):
         return False, False
     ref = state_space_scan_onset(s, FIT8, vmax, growth_tolerance=DEFAULT_OPTIONS.growth_tolerance)
     assert not ref.from_rest
-    assert speed == pytest.approx(ref.speed, rel=1e-9), (s, speed, ref)
+    # 1e-9, and 10x the solver's absolute step tolerance (1e-10 max(1, U)) for U < 1.
+    assert speed == pytest.approx(ref.speed, rel=1e-9, abs=1e-9), (s, speed, ref)
     assert (int(kind) == Kind.DIVERGENCE) == ref.divergence
     return True, int(kind) == Kind.FLUTTER and np.isfinite(speed) and slope > 1e-2
 
@@ -635,9 +637,9 @@ def test_random_sections_vg_and_fit_wake_against_exact(record_property):
       fitted-wake state space must be within [M]'s 0.1 % (FIT_REQUIREMENT);
     * near-rest sections: V-g must either flag them (a non-CONVERGED status) or give [E]'s
       speed within the same tolerance -- never a converged wrong number; the fitted-wake
-      state space must find that same near-rest instability, not a later crossing: within
-      10 % of [E] (outside k <= 20 the fit is not held to the 0.1 % requirement; the next
-      crossing of such a section lies several times higher).
+      state space, if CONVERGED, must give [E]'s onset within the 0.1 % wake requirement plus
+      its own root offset (``_state_space_tolerance``: it reports max Re lambda = 1e-10,
+      which on these flat crossings lies up to ~0.5 % above the neutral point).
 
     The largest differences are recorded (``record_property``; printed with ``-s``); they are
     the numbers README and docs/MODEL.md quote, not asserted bounds."""
@@ -652,9 +654,10 @@ def test_random_sections_vg_and_fit_wake_against_exact(record_property):
             assert status[i] == Status.CONVERGED, i
             assert abs(u_vg_flutter[i] - x.speed) <= tol or u_vg_flutter[i] == x.speed, i
             assert u_vg[i] == pytest.approx(x.onset, rel=1e-9, abs=tol), i
-        if not regular[i] and int(fit.status[i]) == Status.CONVERGED:
-            assert u_fit[i] == pytest.approx(x.onset, rel=0.1), i
+    fit_tol = FIT_REQUIREMENT * u_ref + _state_space_tolerance(fit)
     assert np.all(np.asarray(fit.status)[regular] == Status.CONVERGED)
+    converged = np.asarray(fit.status) == Status.CONVERGED
+    assert np.all(np.abs(u_fit - u_ref)[converged] <= fit_tol[converged])
     np.testing.assert_allclose(u_fit[regular], u_ref[regular], rtol=FIT_REQUIREMENT)
     near = ~regular
     u_pk = np.asarray(r["pk"].speed)
