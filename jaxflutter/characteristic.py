@@ -212,6 +212,77 @@ def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Boo
     return stable
 
 
+def hurwitz_determinant(
+    chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float
+) -> Float[Array, ...]:
+    """Next-to-last Hurwitz determinant ``Delta_{m-1}`` of ``chi(., U)`` shifted to ``Re = tol``.
+
+    For the monic shifted polynomial, Orlando's formula gives
+    ``Delta_{m-1} = (-1)^(m(m-1)/2) prod_{i<j} (sigma_i + sigma_j)`` over its
+    roots; it is positive on the stable side and vanishes exactly where a
+    complex pair reaches the line. It is the product of the Routh
+    first-column entries ``r_1 ... r_{m-1}``. Shape of ``speed``.
+    """
+    column = _routh_column(_shifted(chi, speed, tol))
+    out = jnp.ones_like(column[0])
+    for entry in column[1:-1]:
+        out = out * entry
+    return out
+
+
+#: Relative speed step of the one-sided difference that gives the sign of ``h'(U)``.
+SLOPE_STEP = 1e-7
+
+
+def _log_margin(column: list[Array], speed: Array, exponent: int) -> Array:
+    """``sum log |r_k| (k = 1 .. m-1) + exponent log U``, one logarithm per four entries."""
+    m = len(column) - 1
+    entries = [jnp.abs(entry) for entry in column[1:m]]
+    margin = exponent * jnp.log(speed)
+    # Grouped products cannot overflow: each entry is within about 1e+-80 for
+    # speeds in 1e-9 .. 1e9.
+    for start in range(0, len(entries), 4):
+        group = entries[start]
+        for entry in entries[start + 1 : start + 4]:
+            group = group * entry
+        margin = margin + jnp.log(group)
+    return margin
+
+
+def hurwitz_screen(
+    chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float, n_lag: int, slope: bool = False
+) -> tuple[Array, ...]:
+    """Routh-Hurwitz stability at ``speed`` and the Hurwitz margin ``h(U)``.
+
+    ``h(U) = log |Delta_{m-1}(U)| + e log U`` with
+    ``e = m (m-1) / 2 - n_lag (n_lag - 1) / 2``: the pair sums of
+    :func:`hurwitz_determinant` scale as ``1 / U`` in ``sigma = s / U``
+    except those between two lag roots (``-b_j``), so ``h`` is
+    ``log |prod (lambda_i + lambda_j)|`` less the lag-lag pairs: smooth, with
+    a sharp dip where a lightly damped pair comes close to the line, and
+    ``-inf`` where it crosses. A hump of instability between two stable
+    speeds therefore lies in a dip of ``h``, which the flutter solve looks
+    for.
+
+    Returns ``(stable, h)`` of the shape of ``speed``, and with ``slope=True``
+    also ``dh/dU`` (a one-sided difference over a relative step of ``1e-7``:
+    a second Routh array).
+    """
+    speed = jnp.asarray(speed)
+    column = _routh_column(_shifted(chi, speed, tol))
+    m = len(column) - 1
+    stable = column[1] > 0
+    for entry in column[2:]:
+        stable = stable & (entry > 0)
+    exponent = m * (m - 1) // 2 - n_lag * (n_lag - 1) // 2
+    margin = _log_margin(column, speed, exponent)
+    if not slope:
+        return stable, margin
+    ahead_speed = speed * (1.0 + SLOPE_STEP)
+    ahead = _log_margin(_routh_column(_shifted(chi, ahead_speed, tol)), ahead_speed, exponent)
+    return stable, margin, (ahead - margin) / (speed * SLOPE_STEP)
+
+
 def crossing_eigenvalue_estimate(
     chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float
 ) -> Complex[Array, ""]:

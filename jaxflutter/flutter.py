@@ -39,11 +39,13 @@ from jaxtyping import Array, ArrayLike, Complex, Float, Int
 from .characteristic import (
     characteristic_polynomial,
     crossing_eigenvalue_estimate,
+    hurwitz_screen,
     routh_stable,
 )
 from .divergence import divergence_speeds
 from .lags import LagApproximation
-from .section import Section
+from .matrices import uncoupled_frequencies
+from .section import Section, check_range, valid_mask
 from .statespace import (
     StateMatrixCoefficients,
     dominant_eigenpair,
@@ -76,27 +78,30 @@ class Status(enum.IntEnum):
 
 
 def status_code(
-    finite: ArrayLike, found: ArrayLike, converged: ArrayLike, from_rest: ArrayLike
+    finite: ArrayLike,
+    found: ArrayLike,
+    converged: ArrayLike,
+    from_rest: ArrayLike,
+    certified: ArrayLike = True,
+    valid: ArrayLike = True,
 ) -> Int[Array, ...]:
     """The :class:`Status` of an onset solve from its flags (booleans of any one shape).
 
-    Non-finite values win; then "unstable from rest" (an onset that is not
-    bracketed from below, found or not); then no crossing; then convergence.
+    Invalid input wins; then non-finite values; then "unstable from rest" (an
+    onset that is not bracketed from below, found or not); then a search
+    that could not rule out a lower crossing (``certified`` false: found or
+    not, the answer is not trusted); then no crossing; then convergence.
     Shared by the state-space, V-g and p-k solves.
     """
-    return jnp.where(
-        ~jnp.asarray(finite),
-        Status.NON_FINITE,
-        jnp.where(
-            from_rest,
-            Status.UNSTABLE_FROM_REST,
-            jnp.where(
-                ~jnp.asarray(found),
-                Status.NO_CROSSING,
-                jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
-            ),
-        ),
-    ).astype(jnp.int32)
+    status = jnp.where(
+        ~jnp.asarray(found),
+        Status.NO_CROSSING,
+        jnp.where(converged, Status.CONVERGED, Status.NOT_CONVERGED),
+    )
+    status = jnp.where(jnp.asarray(certified), status, Status.NOT_CERTIFIED)
+    status = jnp.where(from_rest, Status.UNSTABLE_FROM_REST, status)
+    status = jnp.where(jnp.asarray(finite), status, Status.NON_FINITE)
+    return jnp.where(jnp.asarray(valid), status, Status.INVALID_INPUT).astype(jnp.int32)
 
 
 class SolverOptions(NamedTuple):
@@ -108,16 +113,25 @@ class SolverOptions(NamedTuple):
         n_newton: eig-based refinement steps of the ``"eig"`` bracketing.
         growth_tolerance: ``g = max Re lambda - growth_tolerance`` is the function solved.
         speed_tolerance: relative step size below which the root counts as converged.
-        frequency_tolerance: ``|Im lambda|`` at or below which the onset is divergence.
+        frequency_tolerance: ``|Im lambda|``, relative to the lowest uncoupled
+            structural frequency, at or below which the onset is divergence.
         bracket: ``"polynomial"`` (default): the grid and ``n_polish``
             bisections run on the Routh-Hurwitz test of the characteristic
             polynomial (no eig), and one eigen-decomposition confirms the
             root; ``"eig"``: an eig per grid speed, ``n_bisect`` bisections
             and ``n_newton`` eig-based Newton steps (the reference method).
-        n_polish: bisections of the grid bracket on the Routh test (``"polynomial"``).
+        n_polish: bisections of the grid bracket on the Routh test (``"polynomial"``):
+            to ``4e-9`` relative, inside the confirmation's ``1e-7``.
         confirm: how the ``"polynomial"`` bracketing gets the critical eigenvalue at
             the root: ``"inverse"`` (default: inverse iteration shifted by the
             Routh array's estimate, no eig) or ``"eig"`` (one eigen-decomposition).
+        n_low: geometric speeds ``(vmax / n_grid) 4^-j``, ``j = 1 .. n_low``, below
+            the uniform grid (``"polynomial"``), so an onset far below ``vmax``
+            (down to ``1e-10 vmax``) is bracketed to within a factor 4.
+        n_dips: dips of the Hurwitz margin (humps of instability narrower than
+            a grid step) examined below the first unstable grid speed; more
+            dips than this, none unstable, make the status ``NOT_CERTIFIED``.
+        n_dip_steps: golden-section steps that search each dip.
     """
 
     n_grid: int = 40
@@ -127,8 +141,11 @@ class SolverOptions(NamedTuple):
     speed_tolerance: float = 1e-10
     frequency_tolerance: float = 1e-7
     bracket: str = "polynomial"
-    n_polish: int = 36
+    n_polish: int = 28
     confirm: str = "inverse"
+    n_low: int = 12
+    n_dips: int = 2
+    n_dip_steps: int = 20
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -158,9 +175,12 @@ class FlutterResult(NamedTuple):
     growth_slope: Float[Array, ...]
 
 
-def speed_grid(vmax: ArrayLike, n_grid: int) -> Float[Array, " n_grid"]:
-    """The bracketing grid ``vmax * (1 .. n_grid) / n_grid``."""
-    return jnp.asarray(vmax, dtype=float) * jnp.arange(1, n_grid + 1) / n_grid
+def speed_grid(vmax: ArrayLike, n_grid: int, n_low: int = 0) -> Float[Array, " n"]:
+    """Ascending bracketing grid: ``(vmax / n_grid) 4^-j`` (``j = n_low .. 1``), then
+    ``vmax * (1 .. n_grid) / n_grid``; shape ``(n_low + n_grid,)``."""
+    vmax = jnp.asarray(vmax, dtype=float)
+    low = (vmax / n_grid) * 4.0 ** -np.arange(n_low, 0, -1)
+    return jnp.concatenate([low, vmax * jnp.arange(1, n_grid + 1) / n_grid])
 
 
 def _mode_and_slope(
@@ -347,7 +367,10 @@ def _inverse_iteration_confirm(
     eigenvalue, and ``u^T A'(U) v`` its speed derivative. Matmuls and
     triangular solves only, so it vectorises on any device.
     """
+    # Off the real axis by 1e-9 (relative): at a divergence speed the estimate
+    # can be the (real) eigenvalue to the last bit, and the LU exactly singular.
     mu = crossing_eigenvalue_estimate(chi, speed, tol)
+    mu = mu + 1e-9j * (1.0 + jnp.abs(mu))
     matrix, mu = _serialised((coefficients.at(speed).astype(complex), mu), chi)
     n = matrix.shape[0]
     factors = jax.scipy.linalg.lu_factor(matrix - mu * jnp.eye(n, dtype=complex))
@@ -370,48 +393,192 @@ def _inverse_iteration_confirm(
 _CONFIRM_TOLERANCE = 1e-7
 
 
+#: Relative offset of the grid speeds placed either side of each static divergence speed.
+_DIVERGENCE_OFFSET = 1e-6
+
+
+def screening_grid(
+    vmax: ArrayLike, static_divergence: Array, options: SolverOptions
+) -> Float[Array, " n"]:
+    """Ascending speeds of the Routh screening: :func:`speed_grid` and speeds near divergence.
+
+    A real eigenvalue can only cross zero at a static divergence speed ``U_D``
+    (where ``chi(0, U) = 0``), so testing both sides ``U_D (1 -+ 1e-6)`` of
+    each one in range catches a real root that crosses and returns between
+    two grid speeds. On the approach to the lowest ``U_D`` the Hurwitz margin
+    falls steeply and can hide the dip of a flutter hump from the grid
+    cell's ends, so ``U_D (1 - 0.1 / 2^j)``, ``j = 0 .. 3``, are tested too.
+    Shape ``(n_low + n_grid + 2 n_dof + 4,)``.
+    """
+    vmax = jnp.asarray(vmax, dtype=float)
+    inside = jnp.where(static_divergence <= vmax, static_divergence, vmax)
+    approach = inside[0] * (1.0 - 0.1 * 2.0 ** -np.arange(4))
+    extra = jnp.concatenate(
+        [
+            inside * (1.0 - _DIVERGENCE_OFFSET),
+            jnp.minimum(inside * (1.0 + _DIVERGENCE_OFFSET), vmax),
+            approach,
+        ]
+    )
+    return jnp.sort(jnp.concatenate([speed_grid(vmax, options.n_grid, options.n_low), extra]))
+
+
+#: The golden-section ratio, by which each step of the dip search shrinks its interval.
+_GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
+
+
+#: Least turn of the margin's slope across a cell, ``(h'(b) - h'(a)) (b - a)``, for a dip to be
+#: searched; a crossing pair alone turns it by 8 or more.
+_DIP_BEND = 0.5
+
+
+def _dips(grid: Array, stable: Array, margin: Array, slope: Array) -> Array:
+    """Grid cells ``[U_i, U_i+1]`` between stable speeds that may hold an interior minimum of ``h``.
+
+    From the values and slopes at the two ends: ``h`` falls at the left end
+    and rises at the right; or falls at the left and the right end is no
+    lower; or rises at the right and the left end is no lower (each proves a
+    minimum); or the cubic Hermite interpolant of the ends dips below both of
+    them (a dip whose far side a trend of ``h`` hides, e.g. ``h`` falling
+    steeply at the left and flat at the right). Of these, only cells across
+    which ``h'`` turns by at least ``0.5 / width`` are dips: two zeros of
+    ``Delta_{m-1}`` inside (a crossing and its recovery) turn it by at least
+    ``8 / width``, while a mode's smooth least-damping minimum far from the
+    line turns it by orders of magnitude less. Shape ``(n - 1,)``.
+    """
+    falls_left, rises_right = slope[:-1] < 0, slope[1:] > 0
+    left, right = margin[:-1], margin[1:]
+    width = grid[1:] - grid[:-1]
+    t = jnp.linspace(0.1, 0.9, 9)[:, None]
+    hermite = (
+        (2 * t**3 - 3 * t**2 + 1) * left
+        + (t**3 - 2 * t**2 + t) * width * slope[:-1]
+        + (-2 * t**3 + 3 * t**2) * right
+        + (t**3 - t**2) * width * slope[1:]
+    )
+    interior = (
+        (falls_left & rises_right)
+        | (falls_left & (right >= left))
+        | (rises_right & (left >= right))
+        | (jnp.min(hermite, axis=0) < jnp.minimum(left, right))
+    )
+    # Two zeros of Delta_{m-1} at U_0, U_1 inside the cell add
+    # 1/(b - U) + 1/(U - a) >= 4 / width each to h'(b) - h'(a); a smooth minimum
+    # (a mode's least damping, far from the line) turns h' by far less.
+    bends = (slope[1:] - slope[:-1]) * width >= _DIP_BEND
+    # A cell of zero width (a divergence speed's node on a grid speed) has no interior.
+    return stable[:-1] & stable[1:] & interior & bends & (width > 0)
+
+
+def _search_dips(chi: Array, lo: Array, hi: Array, tol: float, n_lag: int, n_steps: int) -> Array:
+    """Lowest Routh-unstable trial speed of a golden-section search of ``h`` on each ``[lo, hi]``.
+
+    The search heads for the bottom of the dip (where the pair comes closest
+    to the line) or a zero of ``Delta_{m-1}`` (where it crosses); ``inf``
+    where every trial speed was stable. Any shape of ``lo``, ``hi``.
+    """
+
+    def golden(_, state):
+        lo, hi, left, right, h_left, h_right, hit = state
+        # Keep the side of the lower margin; one new trial speed per step.
+        low_left = h_left <= h_right
+        lo, hi = jnp.where(low_left, lo, left), jnp.where(low_left, right, hi)
+        trial = jnp.where(low_left, hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo))
+        stable_trial, h_trial = hurwitz_screen(chi, trial, tol, n_lag)
+        hit = jnp.where(~stable_trial, jnp.minimum(hit, trial), hit)
+        left, right = jnp.where(low_left, trial, right), jnp.where(low_left, left, trial)
+        h_left, h_right = (
+            jnp.where(low_left, h_trial, h_right),
+            jnp.where(low_left, h_left, h_trial),
+        )
+        return lo, hi, left, right, h_left, h_right, hit
+
+    left, right = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+    stable_ends, h_ends = hurwitz_screen(chi, jnp.stack([left, right]), tol, n_lag)
+    hit = jnp.min(jnp.where(stable_ends, jnp.inf, jnp.stack([left, right])), axis=0)
+    state = (lo, hi, left, right, h_ends[0], h_ends[1], hit)
+    return jax.lax.fori_loop(0, n_steps, golden, state)[-1]
+
+
+def _lowest_bracket(chi: Array, grid: Array, tol: float, n_lag: int, options: SolverOptions):
+    """``(lo, hi, found, first, certified)``: the lowest stable-to-unstable bracket on ``grid``.
+
+    A crossing pair makes the Hurwitz margin ``h`` of
+    :func:`~jaxflutter.characteristic.hurwitz_screen` fall to ``-inf``, so a
+    hump of instability that opens and closes between two stable grid speeds
+    lies in a dip of ``h``: a grid cell with an interior minimum of ``h``
+    (:func:`_dips`). The ``n_dips`` lowest such cells below the first
+    unstable grid speed are searched (:func:`_search_dips`), every trial speed
+    Routh-tested. ``certified`` is false when more dips than were examined
+    lie below the onset and none of those examined was unstable.
+    """
+    # One grid speed at a time: under vmap each step works on arrays of the
+    # batch size, which stay in cache (the whole grid at once is memory-bound).
+    stable, margin, slope = jax.lax.map(
+        lambda u: hurwitz_screen(chi, u, tol, n_lag, slope=True), grid
+    )
+    n = grid.shape[0]
+    found_grid = jnp.any(~stable)
+    first = jnp.where(found_grid, jnp.argmax(~stable), n)
+    cell = jnp.arange(n - 1)
+    dip = _dips(grid, stable, margin, slope) & (cell + 1 < first)
+    # The lowest n_dips cells with a dip.
+    cells = jnp.argsort(jnp.where(dip, cell, n))[: options.n_dips]
+    hit = _search_dips(chi, grid[cells], grid[cells + 1], tol, n_lag, options.n_dip_steps)
+    hump = dip[cells] & jnp.isfinite(hit)
+    k = jnp.argmax(hump)
+    any_hump = jnp.any(hump)
+    certified = any_hump | (jnp.sum(dip) <= options.n_dips)
+    top = jnp.minimum(first, n - 1)
+    lo = jnp.where(any_hump, grid[cells[k]], grid[jnp.maximum(top - 1, 0)])
+    hi = jnp.where(any_hump, hit[k], grid[top])
+    first = jnp.where(any_hump, cells[k] + 1, first)
+    return lo, hi, found_grid | any_hump, first, certified
+
+
 def _polynomial_bracket_and_refine(
     coefficients: StateMatrixCoefficients,
     static_divergence: Array,
     n_dof: int,
     poles: Array,
+    frequency_scale: Array,
     vmax,
     options: SolverOptions,
 ):
-    """Lowest root of ``g(U) = max Re lambda - tol`` in ``(0, vmax]``; one ``eig`` in all.
+    """Lowest root of ``g(U) = max Re lambda - tol`` in ``(0, vmax]``; no eig.
 
     1. Routh test (:func:`~jaxflutter.characteristic.routh_stable`) on the
-       ``n_grid`` speed grid: the first unstable grid speed and its predecessor
-       bracket the lowest crossing (a whole unstable interval narrower than
-       the grid step can be missed, as with an eig grid of the same size);
-       when the first grid speed is already unstable, the lower end is 1/64
-       of it, or 1/4096; if both are unstable the onset is not bracketed and
-       the section is unstable from rest;
+       :func:`screening_grid` (geometric below ``vmax / n_grid``, uniform
+       above, both sides of every static divergence speed), and a search of
+       the dips of the Hurwitz margin for humps narrower than a grid step
+       (:func:`_lowest_bracket`): a stable lower end and an unstable upper
+       end of the lowest crossing; when the lowest grid speed is already
+       unstable, the lower end is 1/64 of it, or 1/4096; if both are unstable
+       the onset is not bracketed and the section is unstable from rest;
     2. ``n_polish`` bisections of that bracket on the Routh test;
-    3. one eigen-decomposition at the unstable end confirms it: the Newton
+    3. inverse iteration at the unstable end confirms it: the Newton
        correction ``-g / g'`` must be below ``1e-7`` (relative), and the step
        is taken; a real critical root next to a static divergence speed is
        snapped to it (``g`` is flat there: a slow lag root crowds the origin).
        Otherwise the status is ``NOT_CONVERGED``, never a silent guess.
 
     Returns ``(root, flags, held)``: flags ``(found, converged, from_rest,
-    finite)`` as floats (``custom_root``'s aux gets a tangent), ``held`` the
-    real and imaginary parts of ``(lambda(root), dlambda/dU, left, right)``,
-    ``lambda(root)`` extrapolated to first order over the final step.
+    finite, certified)`` as floats (``custom_root``'s aux gets a tangent),
+    ``held`` the real and imaginary parts of ``(lambda(root), dlambda/dU,
+    left, right)``, ``lambda(root)`` extrapolated to first order over the
+    final step.
     """
     tol = options.growth_tolerance
+    n_lag = poles.shape[0]
+    vmax = jnp.asarray(vmax, dtype=float)
     chi = characteristic_polynomial(coefficients, n_dof, poles)
-    grid = speed_grid(vmax, options.n_grid)
-    unstable = ~routh_stable(chi, grid, tol)
-    found = jnp.any(unstable)
-    first = jnp.argmax(unstable)
-    grid_hi = grid[first]
+    grid = screening_grid(vmax, static_divergence, options)
+    grid_lo, grid_hi, found, first, certified = _lowest_bracket(chi, grid, tol, n_lag, options)
     low = [grid_hi / 64.0, grid_hi / 4096.0]
     low_stable = [routh_stable(chi, u, tol) for u in low]
-    grid_lo = jnp.where(
-        first > 0, grid[jnp.maximum(first - 1, 0)], jnp.where(low_stable[0], low[0], low[1])
-    )
-    unbracketed = found & (first == 0) & ~low_stable[0] & ~low_stable[1]
+    at_bottom = found & (first == 0)
+    grid_lo = jnp.where(at_bottom, jnp.where(low_stable[0], low[0], low[1]), grid_lo)
+    unbracketed = at_bottom & ~low_stable[0] & ~low_stable[1]
 
     def bisect(_, bracket):
         lo, hi = bracket
@@ -432,7 +599,7 @@ def _polynomial_bracket_and_refine(
     consistent = (slope != 0) & (jnp.abs(step) <= _CONFIRM_TOLERANCE * scale)
     nearest = static_divergence[jnp.argmin(jnp.abs(static_divergence - x))]
     snap = (
-        (jnp.abs(jnp.imag(value)) <= options.frequency_tolerance)
+        (jnp.abs(jnp.imag(value)) <= options.frequency_tolerance * frequency_scale)
         & (jnp.abs(nearest - x) <= 1e-4 * x)
         & routh_stable(chi, nearest * (1.0 - 1e-9), tol)
     )
@@ -442,16 +609,14 @@ def _polynomial_bracket_and_refine(
     converged = snap | consistent | flat
     root = jnp.where(snap, nearest, jnp.where(consistent, x + step, x))
     root = jnp.where(active, root, x)
-    # Unstable from rest: the onset is in the first grid interval and growth is
-    # above round-off already at 1/8 of it (the onset reported is only where
-    # growth exceeds `tol`).
-    from_rest = unbracketed | (
-        found & (first == 0) & ~routh_stable(chi, root / 8.0, _ROUND_OFF_GROWTH)
-    )
+    # Unstable from rest: growth is above round-off already at 1/8 of the
+    # onset, i.e. the onset reported is only where growth exceeds `tol`, not
+    # a crossing.
+    from_rest = unbracketed | (found & ~routh_stable(chi, root / 8.0, _ROUND_OFF_GROWTH))
     finite = jnp.all(jnp.isfinite(chi)) & (~active | jnp.isfinite(value))
     value = value + d_lambda * (root - x)
     root = jnp.where(found, root, vmax)
-    flags = jnp.stack([found, converged, from_rest, finite]).astype(float)
+    flags = jnp.stack([found, converged, from_rest, finite, certified]).astype(float)
     parts = (value, d_lambda, left, right)
     return root, flags, tuple(t for z in parts for t in (jnp.real(z), jnp.imag(z)))
 
@@ -477,6 +642,17 @@ def _scalar_tangent_solve(g, y):
     return y / jnp.where(slope == 0.0, 1.0, slope)
 
 
+#: Largest ``vmax`` accepted: the screening grid reaches down to ``1e-10 vmax``
+#: and the characteristic polynomial holds ``U^(2 n)``, which must not overflow.
+MAX_VMAX = 1e8
+
+
+def _check_inputs(section: Section, vmax: ArrayLike) -> None:
+    """Concrete-value checks at the API boundary (traced values pass through)."""
+    check_range("vmax", vmax, 0.0, MAX_VMAX, high_open=False)
+    section.validate()
+
+
 def _onset(
     section: Section,
     lags: LagApproximation,
@@ -488,6 +664,11 @@ def _onset(
         raise ValueError(f"bracket must be 'polynomial' or 'eig', got {options.bracket!r}")
     if options.confirm not in ("inverse", "eig"):
         raise ValueError(f"confirm must be 'inverse' or 'eig', got {options.confirm!r}")
+    vmax_given = vmax = jnp.asarray(vmax, dtype=float)
+    valid = valid_mask(section) & (vmax > 0.0) & (vmax <= MAX_VMAX)
+    # An invalid lane's result is masked below; a finite stand-in vmax keeps its
+    # grid finite (lanes of a vmap never mix, so it cannot poison the others).
+    vmax = jnp.where(valid, vmax, 1.0)
     coefficients = state_matrix_coefficients(section, lags)
 
     def g(speed):
@@ -499,10 +680,12 @@ def _onset(
         divergence_speeds(_serialised(section, held_coefficients))
     )
     held_coefficients = _serialised(held_coefficients, static_divergence)
+    frequency_scale = jax.lax.stop_gradient(jnp.min(uncoupled_frequencies(section)))
     if options.bracket == "eig":
 
         def solve(_, __):
-            return _bracket_and_refine(held_coefficients, static_divergence, vmax, options)
+            root, flags = _bracket_and_refine(held_coefficients, static_divergence, vmax, options)
+            return root, (jnp.concatenate([flags, jnp.ones(1)]), None)
 
     else:
 
@@ -512,19 +695,25 @@ def _onset(
                 static_divergence,
                 section.n_dof,
                 jax.lax.stop_gradient(lags.poles),
+                frequency_scale,
                 vmax,
                 options,
             )
             return root, (flags, held)
 
-    root, aux = jax.lax.custom_root(
-        g, jnp.asarray(vmax, dtype=float), solve, _scalar_tangent_solve, has_aux=True
+    root, aux = jax.lax.custom_root(g, vmax, solve, _scalar_tangent_solve, has_aux=True)
+    flags, held = jax.lax.stop_gradient(aux)
+    found, converged, from_rest, finite, certified = flags > 0.5
+    # NaN or inf in the input reads NON_FINITE (as under jit before any check);
+    # INVALID_INPUT is for finite values out of range.
+    input_finite = jnp.isfinite(vmax_given) & jnp.all(
+        jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree_util.tree_leaves(section)])
     )
-    aux = jax.lax.stop_gradient(aux)
-    flags, held = aux if options.bracket == "polynomial" else (aux, None)
-    found, converged, from_rest, finite = flags > 0.5
-    status = status_code(finite, found, converged, from_rest)
+    status = status_code(
+        finite & input_finite, found, converged, from_rest, certified, valid | ~input_finite
+    )
     speed = jnp.where(found & finite, root, jnp.where(finite, jnp.inf, jnp.nan))
+    speed = jnp.where(valid, speed, jnp.nan)
     return speed, status, held
 
 
@@ -538,7 +727,12 @@ def onset_speed(
 
     Differentiable in ``section`` and ``lags`` by implicit differentiation.
     Returns ``(speed, status)`` with ``speed = inf`` when there is no crossing.
+
+    Raises:
+        ValueError: for a concrete ``vmax`` that is not finite and positive, or
+            a concrete section out of range.
     """
+    _check_inputs(section, vmax)
     speed, status, _ = _onset(section, lags, vmax, options)
     return speed, status
 
@@ -577,19 +771,7 @@ def _flutter_speed(
     vmax: ArrayLike = 5.0,
     options: SolverOptions = DEFAULT_OPTIONS,
 ) -> FlutterResult:
-    """Onset of flutter or divergence by the state-space method, for one section.
-
-    Args:
-        section: one :class:`~jaxflutter.section.Section` (``jax.vmap`` for batches).
-        lags: wake model: ``JONES``, ``FIT`` or ``QUASI_STEADY``.
-        vmax: upper end of the speed range, ``V / (b omega_alpha)``.
-        options: grid and iteration counts.
-
-    Returns:
-        :class:`FlutterResult`; ``speed`` is differentiable (``jit``, ``vmap``,
-        ``grad``, ``jacfwd``, ``jacrev``), and so are ``frequency`` and
-        ``reduced_frequency`` through the eigenvalue at the onset.
-    """
+    """Onset of flutter or divergence for one section: see :func:`flutter_speed`."""
     speed, status, held = _onset(section, lags, vmax, options)
     found = jnp.isfinite(speed)
     safe_speed = jnp.where(found, speed, jnp.asarray(vmax, dtype=float))
@@ -607,7 +789,10 @@ def _flutter_speed(
         mode = normalise_mode(section, right[: section.n_dof])
         slope = jnp.real(d_lambda)
     frequency = jnp.abs(jnp.imag(lam))
-    divergence = frequency <= options.frequency_tolerance
+    # Relative to the structure's own lowest frequency: a plunge spring of 1e-8
+    # omega_alpha has flutter frequencies far below any absolute tolerance.
+    frequency_scale = jax.lax.stop_gradient(jnp.min(uncoupled_frequencies(section)))
+    divergence = frequency <= options.frequency_tolerance * frequency_scale
     frequency = jnp.where(divergence, 0.0, frequency)
     nan = jnp.nan
     return FlutterResult(
@@ -623,8 +808,35 @@ def _flutter_speed(
     )
 
 
-flutter_speed = jax.jit(_flutter_speed, static_argnames="options")
-flutter_speed.__doc__ = _flutter_speed.__doc__
+_flutter_speed_jit = jax.jit(_flutter_speed, static_argnames="options")
+
+
+def flutter_speed(
+    section: Section,
+    lags: LagApproximation,
+    vmax: ArrayLike = 5.0,
+    options: SolverOptions = DEFAULT_OPTIONS,
+) -> FlutterResult:
+    """Onset of flutter or divergence by the state-space method, for one section.
+
+    Args:
+        section: one :class:`~jaxflutter.section.Section` (``jax.vmap`` for batches).
+        lags: wake model: ``JONES``, ``FIT`` or ``QUASI_STEADY``.
+        vmax: upper end of the speed range, ``V / (b omega_alpha)``.
+        options: grid and iteration counts.
+
+    Raises:
+        ValueError: for a concrete ``vmax`` that is not finite and positive, or a
+            concrete section out of range (under ``jit``/``vmap`` an invalid
+            lane gets ``Status.INVALID_INPUT`` and a NaN speed instead).
+
+    Returns:
+        :class:`FlutterResult`; ``speed`` is differentiable (``jit``, ``vmap``,
+        ``grad``, ``jacfwd``, ``jacrev``), and so are ``frequency`` and
+        ``reduced_frequency`` through the eigenvalue at the onset.
+    """
+    _check_inputs(section, vmax)
+    return _flutter_speed_jit(section, lags, vmax, options)
 
 
 class UnstableInterval(NamedTuple):
@@ -645,6 +857,20 @@ class UnstableInterval(NamedTuple):
     dominant_dof: str
 
 
+@jax.jit
+def _routh_bisect(chi: Array, lo: Array, hi: Array, lo_stable: Array, tol: float) -> Array:
+    """Stability transitions in brackets ``[lo, hi]`` (any shape), by 60 Routh bisections."""
+
+    def step(_, bracket):
+        lo, hi = bracket
+        mid = 0.5 * (lo + hi)
+        same = routh_stable(chi, mid, tol) == lo_stable
+        return jnp.where(same, mid, lo), jnp.where(same, hi, mid)
+
+    lo, hi = jax.lax.fori_loop(0, 60, step, (lo, hi))
+    return 0.5 * (lo + hi)
+
+
 def unstable_intervals(
     section: Section,
     lags: LagApproximation,
@@ -653,34 +879,64 @@ def unstable_intervals(
     n_grid: int = 400,
     growth_tolerance: float = DEFAULT_OPTIONS.growth_tolerance,
 ) -> list[UnstableInterval]:
-    """Every unstable interval in ``(0, vmax]`` on a fine grid, ends refined by bisection.
+    """Every unstable interval in ``(0, vmax]``, by the screening of :func:`flutter_speed`.
 
-    For reports and plots (concrete Python values, not differentiable). An
-    interval narrower than ``vmax / n_grid`` between two grid speeds can be missed.
+    The Routh test runs on the :func:`screening_grid` of ``n_grid`` uniform
+    speeds (geometric below the first, both sides of every static divergence
+    speed); every dip of the Hurwitz margin between stable grid speeds is
+    followed down for a hump narrower than a grid step (as the onset solve
+    does for its lowest few). Each end is then bisected on the Routh test to
+    round-off, so both ends are exact to about ``1e-15`` relative. For reports
+    and plots (concrete Python values, not differentiable).
     """
+    _check_inputs(section, vmax)
+    tol = float(growth_tolerance)
     coefficients = jax.jit(state_matrix_coefficients)(section, lags)
-    growth = jax.jit(jax.vmap(lambda u: jnp.max(jnp.real(jnp.linalg.eigvals(coefficients.at(u))))))
-    grid = np.asarray(speed_grid(vmax, n_grid))
-    unstable = np.asarray(growth(jnp.asarray(grid))) > growth_tolerance
-    edges = np.flatnonzero(np.diff(np.concatenate([[False], unstable, [False]]).astype(int)))
-
-    def refine(lo: float, hi: float, rising: bool) -> float:
-        for _ in range(50):
-            mid = 0.5 * (lo + hi)
-            above = float(growth(jnp.array([mid]))[0]) > growth_tolerance
-            if above == rising:
-                hi = mid
-            else:
-                lo = mid
-        return 0.5 * (lo + hi)
-
+    poles = jnp.asarray(lags.poles)
+    chi = jax.jit(characteristic_polynomial, static_argnums=1)(coefficients, section.n_dof, poles)
+    options = DEFAULT_OPTIONS._replace(n_grid=n_grid)
+    static_divergence = jax.jit(divergence_speeds)(section)
+    grid = jax.jit(screening_grid, static_argnums=2)(vmax, static_divergence, options)
+    n_lag = poles.shape[0]
+    screen = jax.jit(hurwitz_screen, static_argnums=(2, 3, 4))
+    stable, margin, slope = screen(chi, grid, tol, n_lag, True)
+    stable, grid = np.asarray(stable), np.asarray(grid)
+    cells = np.flatnonzero(np.asarray(_dips(jnp.asarray(grid), stable, margin, slope)))
+    search = jax.jit(_search_dips, static_argnums=(3, 4, 5))
+    hits = np.asarray(search(chi, grid[cells], grid[cells + 1], tol, n_lag, 40))
+    # Samples in speed order with their stability; U = 0 counts as stable (the
+    # structure alone is stable or neutral), so an onset below the grid is found.
+    speeds = np.concatenate([[0.0], grid, hits[np.isfinite(hits)]])
+    states = np.concatenate([[True], stable, np.zeros(np.isfinite(hits).sum(), bool)])
+    order = np.argsort(speeds, kind="stable")
+    speeds, states = speeds[order], states[order]
+    change = np.flatnonzero(states[:-1] != states[1:])
+    ends = np.asarray(
+        _routh_bisect(
+            chi,
+            jnp.asarray(speeds[change]),
+            jnp.asarray(speeds[change + 1]),
+            jnp.asarray(states[change]),
+            tol,
+        )
+    )
+    onsets = ends[states[change]]
+    recoveries = list(ends[~states[change]])
+    frequency_scale = float(jnp.min(uncoupled_frequencies(section)))
     intervals = []
-    for start, stop in zip(edges[::2], edges[1::2], strict=True):
-        onset = refine(grid[start - 1] if start > 0 else 0.0, grid[start], True)
-        recovery = None if stop >= n_grid else refine(grid[stop - 1], grid[stop], False)
-        lam, mode = critical_eigenvalue(section, onset, lags)
+    for onset in onsets:
+        recovery = next((r for r in recoveries if r > onset), None)
+        lam, mode = critical_eigenvalue(section, float(onset), lags)
         frequency = abs(float(jnp.imag(lam)))
-        kind = "divergence" if frequency <= DEFAULT_OPTIONS.frequency_tolerance else "flutter"
+        flutter = frequency > DEFAULT_OPTIONS.frequency_tolerance * frequency_scale
         dominant = section.dofs[int(np.argmax(np.abs(np.asarray(mode))))]
-        intervals.append(UnstableInterval(onset, recovery, kind, frequency, dominant))
+        intervals.append(
+            UnstableInterval(
+                float(onset),
+                None if recovery is None else float(recovery),
+                "flutter" if flutter else "divergence",
+                frequency if flutter else 0.0,
+                dominant,
+            )
+        )
     return intervals

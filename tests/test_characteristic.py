@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 import jaxflutter as jf
-from jaxflutter.characteristic import characteristic_polynomial, coefficients_at, routh_stable
+from jaxflutter.characteristic import (
+    SLOPE_STEP,
+    characteristic_polynomial,
+    coefficients_at,
+    hurwitz_determinant,
+    hurwitz_screen,
+    routh_stable,
+)
 from jaxflutter.statespace import QUASI_STEADY, state_matrix_coefficients
 
 DOF_SETS = ["plunge,pitch,camber", "plunge,pitch", "plunge,camber", "pitch,camber", "camber"]
@@ -77,3 +84,54 @@ def test_routh_test_on_closed_form_polynomials():
     assert bool(routh_stable(stable, 1.0, 0.0))
     assert bool(routh_stable(stable, 1.0, 1e-3))
     assert not bool(routh_stable(stable, 1.0, -2e-3))
+
+
+@pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS[:3], ["jones", "fit"])))
+def test_hurwitz_determinant_is_orlandos_product_of_root_sums(dofs, wake):
+    """Orlando's formula (Gantmacher, *The Theory of Matrices* II, ch. XV, sec. 7):
+    the next-to-last Hurwitz determinant of a monic polynomial of degree m is
+    (-1)^(m(m-1)/2) prod_{i<j} (s_i + s_j); roots from NumPy's eigvals of A(U)/U, shifted."""
+    lags, tol = WAKES[wake], 1e-10  # the solver's growth tolerance
+    for section in random_sections(2, 3, dofs):
+        coefficients = state_matrix_coefficients(section, lags)
+        chi = characteristic_polynomial(coefficients, section.n_dof, lags.poles)
+        for speed in (0.4, 1.3, 3.1):
+            roots = np.linalg.eigvals(np.asarray(coefficients.at(speed))) / speed - tol / speed
+            m = roots.size
+            pairs = [roots[i] + roots[j] for i in range(m) for j in range(i + 1, m)]
+            expected = (-1.0) ** (m * (m - 1) // 2) * np.prod(pairs)
+            # The shift is applied to first order in tol / U (see routh_stable): exact
+            # to round-off for tol = 1e-10.
+            ours = float(hurwitz_determinant(chi, speed, tol))
+            assert ours == pytest.approx(expected.real, rel=1e-5)
+            assert abs(expected.imag) <= 1e-9 * abs(expected)
+
+
+def test_hurwitz_margin_slope_sign_matches_numpy_pair_sums():
+    """The sign of h'(U) that hurwitz_screen reports equals that of d/dU of
+    log |prod (lambda_i + lambda_j)| over all pairs but lag-lag ones, from NumPy's
+    eigenvalues by central differences; on the hump section of issue 11."""
+    lags = jf.FIT8
+    section = jf.thin_plate_section(-0.4748, 0.2694, 1.9272, 0.955, structural_damping=0.005)
+    coefficients = state_matrix_coefficients(section, lags)
+    chi = characteristic_polynomial(coefficients, 3, lags.poles)
+    n_lag = lags.poles.shape[0]
+
+    def log_margin(u):
+        lam = np.linalg.eigvals(np.asarray(coefficients.at(u)))
+        order = np.argsort(np.abs(lam))  # the lag roots (~ -b_j U) are the n_lag smallest here
+        total = 0.0
+        for i in range(lam.size):
+            for j in range(i + 1, lam.size):
+                if i in order[:n_lag] and j in order[:n_lag]:
+                    continue
+                total += np.log(abs(lam[i] + lam[j]))
+        return total
+
+    speeds = np.array([0.3, 0.38, 0.405, 0.5, 0.55, 0.62, 0.66])
+    _, _, slope = hurwitz_screen(chi, jnp.asarray(speeds), 0.0, n_lag, slope=True)
+    rising = np.asarray(slope) > 0
+    step = 1e-5
+    numpy_slope = [(log_margin(u * (1 + step)) - log_margin(u * (1 - step))) for u in speeds]
+    np.testing.assert_array_equal(np.asarray(rising), np.array(numpy_slope) > 0)
+    assert SLOPE_STEP < step

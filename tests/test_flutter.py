@@ -68,8 +68,8 @@ def test_no_crossing_reports_none_with_zero_gradient():
 
 
 def test_non_finite_input_under_jit_is_flagged():
-    s = jf.Section(a=jnp.nan, kappa=0.2)
-    r = jax.jit(lambda s: flutter_speed(s, jf.JONES))(s)
+    """A NaN reaching the solve under jit (where no concrete check can run) reads NON_FINITE."""
+    r = jax.jit(lambda a: flutter_speed(jf.Section(a=a, kappa=0.2), jf.JONES))(jnp.nan)
     assert int(r.status) == Status.NON_FINITE and np.isnan(float(r.speed))
 
 

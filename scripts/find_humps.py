@@ -1,0 +1,80 @@
+"""Random search for sections whose first unstable interval is narrower than a grid step.
+
+A "hump" is an interval of instability that opens and closes between two
+speeds of the default bracketing grid (``vmax / n_grid = 5 / 40``): a uniform
+grid of stability tests misses it and reports a higher onset. The search is
+independent of jaxflutter's solvers: only the state matrix ``A(U) = A0 + U A1
++ U^2 A2`` (FIT8 wake) is taken from the library; stability is NumPy's
+``max Re eig A(U)`` on a dense uniform grid of ``n_dense`` speeds in
+``(0, vmax]``. A section qualifies when it is stable at the lowest dense speed,
+becomes unstable, and is stable again within less than one grid step.
+
+The sections found feed ``tests/data/hump_sections.json`` (the test recomputes
+every reference onset itself, with NumPy and SciPy's brentq).
+
+Usage: python scripts/find_humps.py SEED N_SECTIONS [OUT.json] [--a-max A] [--n-dense N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import jaxflutter as jf
+from jaxflutter.statespace import state_matrix_coefficients
+
+VMAX, N_GRID = 5.0, 40
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("seed", type=int)
+    parser.add_argument("n", type=int)
+    parser.add_argument("out", nargs="?", default="humps.json")
+    parser.add_argument("--a-max", type=float, default=0.0, help="largest elastic axis a")
+    parser.add_argument("--n-dense", type=int, default=2000)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    n = args.n
+    params = {
+        "a": rng.uniform(-0.65, args.a_max, n),
+        "kappa": rng.uniform(0.02, 0.5, n),
+        "wz": rng.uniform(0.1, 2.5, n),
+        "wd": rng.uniform(0.1, 3.0, n),
+        "gs": rng.uniform(0.0, 0.01, n),
+    }
+    sections = jf.thin_plate_section(
+        *(jnp.asarray(params[k]) for k in ("a", "kappa", "wz", "wd")),
+        structural_damping=jnp.asarray(params["gs"]),
+    ).broadcast()
+    a0, a1, a2 = (
+        np.asarray(x)
+        for x in jax.jit(jax.vmap(lambda s: state_matrix_coefficients(s, jf.FIT8)))(sections)
+    )
+    speeds = np.linspace(VMAX / args.n_dense, VMAX, args.n_dense)
+    du = speeds[1] - speeds[0]
+    found = []
+    for i in range(n):
+        matrices = a0[i] + speeds[:, None, None] * a1[i] + (speeds**2)[:, None, None] * a2[i]
+        unstable = np.linalg.eigvals(matrices).real.max(axis=1) > 1e-10
+        if not unstable.any() or unstable[0]:
+            continue
+        first = int(np.argmax(unstable))
+        after = unstable[first:]
+        if after.all():
+            continue
+        width = int(np.argmin(after)) * du
+        if width < VMAX / N_GRID:
+            found.append({k: float(params[k][i]) for k in params} | {"dense_width": width})
+            print(len(found), i, found[-1], flush=True)
+    print(f"{len(found)} humps in {n} sections")
+    with open(args.out, "w") as f:
+        json.dump(found, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
