@@ -1,59 +1,228 @@
-"""Assemble an onset result from a frequency-domain flutter crossing and static divergence.
+"""Inputs, status and onset assembly shared by the frequency-domain methods (V-g, p-k).
 
-The V-g and p-k methods find flutter crossings; divergence (``k -> 0``) comes
-from the static eigenproblem. Both methods report through this one function.
+The V-g and p-k methods find flutter crossings on tracked modes; divergence
+(``k -> 0``) comes from the static eigenproblem. Both methods check their
+inputs with :func:`checked_inputs` and report through :func:`assemble_onset`,
+the one place where a crossing, a mode unstable from rest, static divergence
+and an invalid lane become a :class:`~jaxflutter.flutter.FlutterResult`.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike
 
 from .divergence import divergence_speed
-from .flutter import FlutterResult, Kind, Status, normalise_mode
-from .section import Section
+from .flutter import FlutterResult, Kind, Status, normalise_mode, status_code
+from .matrices import static_aero_stiffness, stiffness_matrix
+from .section import Section, check_range, valid_mask
+
+__all__ = [
+    "ROUND_OFF_DAMPING",
+    "Crossing",
+    "assemble_onset",
+    "checked_inputs",
+    "divergence_mode",
+]
+
+#: Damping ``g`` (V-g; ``2 Re p / Im p`` in p-k) treated as round-off: a mode
+#: counts as unstable where ``g > ROUND_OFF_DAMPING``, and the neutral point
+#: solved for is ``g = ROUND_OFF_DAMPING`` (it moves the root by ~1e-13
+#: relative). A mode whose first-order aerodynamic damping vanishes at rest
+#: (pitch about the three-quarter chord: ``g ~ -8 / k^2``) then cannot be
+#: called unstable from rest by an eigenvalue rounding error.
+ROUND_OFF_DAMPING = 1e-13
 
 
-def flutter_then_divergence(
-    section: Section,
-    found: Array,
-    speed: Array,
-    omega: Array,
-    reduced_frequency: Array,
-    vector: Array,
-    status: Array,
-    slope: Array,
-    vmax: ArrayLike,
-) -> tuple[FlutterResult, FlutterResult, Array]:
-    """``(flutter, onset, divergence_speed)`` for one section.
+def _stand_in(dofs: tuple[str, ...]) -> Section:
+    """A valid section with the given dofs (thin plate, ``a = 0``, ``kappa = 0.2``)."""
+    return Section(a=0.0, kappa=0.2, dofs=dofs)
 
-    ``flutter`` is the crossing alone (``Kind.NONE`` and NaN fields where none
-    was found); ``onset`` replaces it by static divergence where that comes
-    first below ``vmax`` (a crossing-free search then counts as converged).
+
+def checked_inputs(section: Section, vmax: ArrayLike) -> tuple[Section, Array, Array]:
+    """``(section, vmax, valid)`` ready for a V-g or p-k solve.
+
+    Concrete inputs are checked at the API boundary: ``vmax`` must be finite
+    and ``> 0``, and the section within :meth:`Section.validate`'s ranges
+    (``ValueError`` naming the parameter and its allowed range). Traced
+    inputs (``jit``/``vmap``) cannot raise, so ``valid`` is the traced
+    validity (:func:`~jaxflutter.section.valid_mask`, ``vmax`` finite and
+    positive, batch shape), and an invalid lane is solved on a stand-in valid
+    section and ``vmax = 1`` instead, so its arithmetic stays finite and its
+    result (masked by :func:`assemble_onset` to ``Status.INVALID_INPUT``)
+    says nothing plausible. Lanes of a ``vmap`` never mix, so an invalid lane
+    cannot change the others.
     """
-    nan = jnp.nan
-    flutter = FlutterResult(
-        speed=jnp.where(found, speed, jnp.inf),
-        frequency=jnp.where(found, omega, nan),
-        reduced_frequency=jnp.where(found, reduced_frequency, nan),
-        kind=jnp.where(found, Kind.FLUTTER, Kind.NONE).astype(jnp.int32),
-        eigenvector=jnp.where(found, normalise_mode(section, vector), nan + 0j),
-        status=status,
-        growth_slope=jnp.where(found, jax.lax.stop_gradient(slope), nan),
+    check_range("vmax", vmax, 0.0)
+    section.validate()
+    vmax = jnp.asarray(vmax, dtype=float)
+    valid = valid_mask(section) & jnp.isfinite(vmax) & (vmax > 0.0)
+    stand_in = _stand_in(section.dofs)
+    section = jax.tree_util.tree_map(
+        lambda x, d: jnp.where(valid, jnp.asarray(x, dtype=float), d), section, stand_in
     )
-    u_div = divergence_speed(section)
-    divergence_first = (u_div <= vmax) & (u_div < flutter.speed)
+    return section, jnp.where(valid, vmax, 1.0), valid
+
+
+def _after(value, *dependencies):
+    """``value`` made to depend (by a zero-valued sum) on ``dependencies``.
+
+    jaxlib's batched CPU LAPACK kernels can deadlock when XLA runs two
+    independent ones at once on a small thread pool (the state-space solver
+    met this on 2 cores); the static divergence eigenproblem is independent
+    of the sweep, so it is sequenced after it.
+    """
+    leaves = [jnp.real(jnp.ravel(d)[0]) for d in jax.tree_util.tree_leaves(dependencies)]
+    # Zero for every x, NaN and inf included (inf * 0 or NaN + 0 would be NaN).
+    tie = sum(jnp.where(jnp.isnan(x), 0.0, jnp.minimum(jnp.abs(x), 0.0)) for x in leaves)
+    return jax.tree_util.tree_map(lambda v: v + jax.lax.stop_gradient(tie).astype(v.dtype), value)
+
+
+def divergence_mode(section: Section, speed: ArrayLike) -> Array:
+    """Static divergence mode at ``speed``: the null vector of ``K - U^2 Q(0)``, ``(n_dof,)``.
+
+    The eigenvector of ``K^{-1} Q(0)`` whose eigenvalue is nearest ``1/U^2``,
+    normalised by :func:`~jaxflutter.flutter.normalise_mode` (real up to the
+    normalisation). Not differentiated.
+    """
+    section = jax.lax.stop_gradient(section)
+    speed = jax.lax.stop_gradient(jnp.asarray(speed, dtype=float))
+    mu, vectors = jnp.linalg.eig(
+        jnp.linalg.solve(stiffness_matrix(section), static_aero_stiffness(section))
+    )
+    target = 1.0 / jnp.where(jnp.isfinite(speed) & (speed > 0), speed, 1.0) ** 2
+    return normalise_mode(section, vectors[:, jnp.argmin(jnp.abs(mu - target))])
+
+
+class Crossing(NamedTuple):
+    """A method's flutter search on one section (scalars unless noted).
+
+    Attributes:
+        found: a neutral point with ``g`` rising through round-off lies in ``(0, vmax]``.
+        speed: its speed ``V / (b omega_alpha)`` (differentiable).
+        frequency: ``omega / omega_alpha`` there.
+        reduced_frequency: ``k`` there.
+        eigenvector: its mode, ``(n_dof,)``.
+        converged: the refinement met its tolerance.
+        slope: ``dg/dU`` (V-g) or ``d Re p / dU`` (p-k) from the bracketing grid points.
+        from_rest: a mode is unstable at the lowest speed analysed (``k`` of
+            ``rest_reduced_frequency`` for every mode).
+        rest_speed, rest_frequency, rest_reduced_frequency, rest_eigenvector:
+            the unstable-from-rest mode at that lowest speed (any value where
+            ``from_rest`` is False).
+        finite: every eigenvalue of the sweep is finite.
+        uncertain_from: lowest speed at which the sweep lost a mode (p-k: an inner
+            ``k`` iteration that did not converge, or two modes on one root); ``inf``
+            when none, as in V-g, whose tracking always assigns every mode.
+    """
+
+    found: Array
+    speed: Array
+    frequency: Array
+    reduced_frequency: Array
+    eigenvector: Array
+    converged: Array
+    slope: Array
+    from_rest: Array
+    rest_speed: Array
+    rest_frequency: Array
+    rest_reduced_frequency: Array
+    rest_eigenvector: Array
+    finite: Array
+    uncertain_from: Array = jnp.inf
+
+
+def assemble_onset(
+    section: Section, valid: Array, vmax: ArrayLike, crossing: Crossing
+) -> tuple[FlutterResult, FlutterResult, Array]:
+    """``(flutter, onset, divergence_speed)`` for one section, from a method's :class:`Crossing`.
+
+    ``flutter`` is the method's flutter result alone:
+
+    * unstable from rest (a mode with ``g > ROUND_OFF_DAMPING`` at the
+      lowest speed analysed): ``Kind.FLUTTER`` at that lowest speed (an upper
+      bound of the onset, ``1e-4`` of the mode's frequency by default) with
+      its frequency and mode, ``Status.UNSTABLE_FROM_REST``, ``growth_slope``
+      NaN;
+    * otherwise the lowest crossing (``Kind.FLUTTER``), or ``Kind.NONE`` with
+      ``speed = inf`` and NaN frequency, reduced frequency, eigenvector and
+      slope when none was found (``Status.NO_CROSSING``).
+
+    ``onset`` replaces it by static divergence where that comes first below
+    ``vmax`` (a crossing-free search then counts as converged): frequency and
+    reduced frequency 0, the real divergence mode of :func:`divergence_mode`
+    as eigenvector, and ``growth_slope`` NaN (the frequency-domain methods do
+    not follow the real root). A converged onset has no other NaN field.
+
+    Where the sweep lost a mode (``crossing.uncertain_from``) below the onset
+    (below ``vmax`` if there is none), a lower crossing cannot be ruled out: the
+    status of both results is ``Status.NOT_CERTIFIED`` (the values are kept, for
+    inspection, but are not an answer).
+
+    An invalid lane (``valid`` False) gets ``Status.INVALID_INPUT``, ``Kind.NONE``
+    and NaN in every float field, in both results and the divergence speed.
+    """
+    c = crossing
+    nan = jnp.nan
     n = section.n_dof
+    status = status_code(c.finite, c.found, c.converged, c.from_rest)
+    found = c.found & ~c.from_rest
+    any_flutter = found | c.from_rest
+
+    def pick(rest, cross, none):
+        return jnp.where(c.from_rest, rest, jnp.where(found, cross, none))
+
+    flutter = FlutterResult(
+        speed=pick(jax.lax.stop_gradient(c.rest_speed), c.speed, jnp.inf),
+        frequency=pick(c.rest_frequency, c.frequency, nan),
+        reduced_frequency=pick(c.rest_reduced_frequency, c.reduced_frequency, nan),
+        kind=jnp.where(any_flutter, Kind.FLUTTER, Kind.NONE).astype(jnp.int32),
+        eigenvector=jnp.where(
+            c.from_rest,
+            normalise_mode(section, c.rest_eigenvector),
+            jnp.where(found, normalise_mode(section, c.eigenvector), nan + 0j),
+        ),
+        status=status,
+        growth_slope=jnp.where(found, jax.lax.stop_gradient(c.slope), nan),
+    )
+    u_div = divergence_speed(_after(section, flutter.speed, flutter.eigenvector))
+    divergence_first = (u_div <= vmax) & (u_div < flutter.speed)
+    div_vector = divergence_mode(_after(section, u_div), u_div)
     onset = FlutterResult(
         speed=jnp.where(divergence_first, u_div, flutter.speed),
         frequency=jnp.where(divergence_first, 0.0, flutter.frequency),
         reduced_frequency=jnp.where(divergence_first, 0.0, flutter.reduced_frequency),
         kind=jnp.where(divergence_first, Kind.DIVERGENCE, flutter.kind).astype(jnp.int32),
-        eigenvector=jnp.where(divergence_first, jnp.full((n,), nan + 0j), flutter.eigenvector),
+        eigenvector=jnp.where(divergence_first, div_vector, flutter.eigenvector),
         status=jnp.where(
             divergence_first & (status == Status.NO_CROSSING), Status.CONVERGED, status
         ).astype(jnp.int32),
         growth_slope=jnp.where(divergence_first, nan, flutter.growth_slope),
     )
-    return flutter, onset, u_div
+
+    # Not certified where a mode was lost below the answer; unstable from rest and
+    # non-finite sweeps keep their own status (the loss does not change them).
+    limit = jnp.minimum(onset.speed, vmax)
+    uncertified = (c.uncertain_from <= limit) & ~c.from_rest & c.finite
+
+    def certified(result: FlutterResult) -> FlutterResult:
+        status = jnp.where(uncertified, Status.NOT_CERTIFIED, result.status)
+        return result._replace(status=status.astype(jnp.int32))
+
+    flutter, onset = certified(flutter), certified(onset)
+
+    def masked(result: FlutterResult) -> FlutterResult:
+        return FlutterResult(
+            speed=jnp.where(valid, result.speed, nan),
+            frequency=jnp.where(valid, result.frequency, nan),
+            reduced_frequency=jnp.where(valid, result.reduced_frequency, nan),
+            kind=jnp.where(valid, result.kind, Kind.NONE).astype(jnp.int32),
+            eigenvector=jnp.where(valid, result.eigenvector, jnp.full((n,), nan + 0j)),
+            status=jnp.where(valid, result.status, Status.INVALID_INPUT).astype(jnp.int32),
+            growth_slope=jnp.where(valid, result.growth_slope, nan),
+        )
+
+    return masked(flutter), masked(onset), jnp.where(valid, u_div, nan)

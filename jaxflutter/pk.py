@@ -12,20 +12,31 @@ the eigenproblem is the quadratic ``det(p^2 M + p D_eff + K_eff) = 0`` with
     K_eff = K - U^2 Q_R,      D_eff = (G_h / U - U Q_I) / k,
 
 solved as the ``2n x 2n`` real first-order system
-``[[0, I], [-M^{-1} K_eff, -M^{-1} D_eff]]``. For each mode, ``k`` is iterated
-to the fixed point ``k = Im p / U`` (the mode followed by eigenvector
-correlation, ``MAC`` on the displacement part). At ``Re p = 0`` the
+``[[0, I], [-M^{-1} K_eff, -M^{-1} D_eff]]``. For each mode, ``k`` solves
+``k = Im p(k) / U`` (a fixed-point step, then secant steps; the mode followed
+by eigenvector correlation, ``MAC`` on the displacement part). At ``Re p = 0`` the
 linearisation is exact, so the p-k flutter point coincides with the V-g one
 (:mod:`jaxflutter.vg`) for any structural damping; away from it ``Re p`` is
 an approximation of the true decay rate (in units of ``omega_alpha``).
 
-Modes are labelled as in V-g: column ``j`` of every curve is the mode that
+The speed grid is geometric from ``min(omega_i) / 1e4`` (every mode at rest,
+at a reduced frequency of at least ``1e4``) to ``vmax`` (:class:`PKOptions`),
+so the whole range ``(0, vmax]`` is analysed for any ``vmax``. Modes are
+labelled as in V-g: column ``j`` of every curve is the mode that
 is dominated by ``section.dofs[j]`` at the lowest speed (in-vacuo modes of
 ``M^{-1} K``; share of ``|v_j|`` plus frequency nearest the dof's own). Flutter
-is the lowest speed at which a tracked mode's ``Re p`` crosses 0 upward,
-refined by a safeguarded false-position solve in ``U`` (each evaluation a
-converged inner ``k`` iteration). The solve is fixed-cost and jittable; the
-speed is differentiable by implicit differentiation.
+is the lowest speed at which a tracked mode's ``2 Re p / Im p`` rises through
+round-off (:data:`~jaxflutter.onset.ROUND_OFF_DAMPING`), refined by a
+safeguarded false-position solve in ``U`` (each evaluation a converged inner
+``k`` iteration). The solve is fixed-cost and jittable; the speed is
+differentiable by implicit differentiation.
+
+The p-k iteration can lose a mode: a heavily damped low-frequency branch
+becomes aperiodic, or two modes' iterations end on one root. A lower
+crossing on the lost mode cannot be ruled out, so an onset (or "no
+crossing") above the lowest speed where a mode was lost is reported as
+``Status.NOT_CERTIFIED`` (:func:`~jaxflutter.onset.assemble_onset`); V-g,
+which follows every mode at every ``k``, is the method to use there.
 
 Divergence (a real root through ``p = 0``, ``k -> 0``) is not followed by
 the oscillatory-mode iteration; as in V-g it is taken from
@@ -40,15 +51,16 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
-from .flutter import FlutterResult, normalise_mode, status_code
+from .flutter import FlutterResult, normalise_mode
 from .matrices import (
     frequency_domain_aero,
     hysteretic_damping_matrix,
     mass_matrix,
     stiffness_matrix,
+    uncoupled_frequencies,
 )
-from .onset import flutter_then_divergence
-from .section import Section
+from .onset import ROUND_OFF_DAMPING, Crossing, assemble_onset, checked_inputs
+from .section import Section, check_range
 from .vg import (
     Wake,
     _best_assignment,
@@ -56,9 +68,8 @@ from .vg import (
     _label_order,
     _mac,
     _permutations,
-    _root_eigenvalue,
-    _scalar_tangent_solve,
-    vg_matrix,
+    neutral_point,
+    rest_state,
     wake_function,
 )
 
@@ -79,15 +90,17 @@ _K_FLOOR = 1e-6
 class PKOptions(NamedTuple):
     """Static settings of the p-k sweep and flutter solve (hashable).
 
-    The speed grid is ``vmax * (low_speed_fraction + (1 - low_speed_fraction) * t)``,
-    ``t`` uniform on ``[0, 1]`` with ``n_speeds`` points.
+    The speed grid is geometric, ``n_speeds`` points from
+    ``min(omega_i) / rest_reduced_frequency`` (every mode at rest: its
+    reduced frequency at least ``rest_reduced_frequency``, as in V-g's
+    :class:`~jaxflutter.vg.VGOptions`) up to ``vmax``.
     """
 
-    n_speeds: int = 100
-    low_speed_fraction: float = 0.02
+    n_speeds: int = 200
+    rest_reduced_frequency: float = 1e4
     n_k_iterations: int = 40
     n_refine: int = 50
-    k_tolerance: float = 1e-12
+    k_tolerance: float = 1e-10
     speed_tolerance: float = 1e-10
 
 
@@ -122,23 +135,41 @@ def _pick(values: Array, vectors: Array, reference: Array, n: int) -> Array:
 
 
 def _converge_k(section, speed, k0, reference, wake, options: PKOptions):
-    """Fixed-point iteration ``k <- Im p(k) / U`` for one mode.
+    """Solve ``F(k) = Im p(k) - k U = 0`` for one mode (``k = Im p / U``, Hassig's condition).
+
+    The first step is the classical fixed-point update ``k <- Im p(k) / U``;
+    the following ones are secant steps on ``F``, which converge where the
+    fixed-point map does not contract (``|d Im p / dk| > U``: seen where a
+    low-frequency camber branch's frequency changes fast with ``k``, and the
+    fixed-point iterates oscillate), falling back to the fixed-point update
+    when the secant step is not finite or changes ``k`` by more than a factor
+    of 2. The mode is followed by eigenvector correlation with ``reference``.
 
     Returns ``(p, mode, k, converged)``; ``mode`` is the displacement part of
     the eigenvector, ``k`` the last iterate.
     """
     n = section.n_dof
 
-    def body(_, state):
-        k, _, _, _ = state
+    def body(i, state):
+        k, k_prev, f_prev, _, _, _ = state
         values, vectors = jnp.linalg.eig(pk_matrix(section, speed, k, wake))
-        i = _pick(values, vectors, reference, n)
-        p = values[i]
-        k_new = jnp.maximum(jnp.imag(p) / speed, _K_FLOOR)
-        return k_new, p, vectors[:n, i], jnp.abs(k_new - k)
+        j = _pick(values, vectors, reference, n)
+        p = values[j]
+        f = jnp.imag(p) - k * speed
+        fixed = jnp.maximum(jnp.imag(p) / speed, _K_FLOOR)
+        slope = (f - f_prev) / jnp.where(k != k_prev, k - k_prev, 1.0)
+        secant = k - f / jnp.where(slope != 0.0, slope, jnp.nan)
+        # Near the root f is round-off and its secant slope noise: there the fixed-point
+        # step (itself within the tolerance) is taken.
+        settled = jnp.abs(fixed - k) <= options.k_tolerance * jnp.maximum(1.0, k)
+        usable = (i > 0) & jnp.isfinite(secant) & (secant > 0.5 * k) & (secant < 2.0 * k)
+        usable = usable & ~settled
+        k_new = jnp.maximum(jnp.where(usable, secant, fixed), _K_FLOOR)
+        return k_new, k, f, p, vectors[:n, j], jnp.abs(k_new - k)
 
-    init = (jnp.asarray(k0, dtype=float), jnp.asarray(0j), reference.astype(complex), jnp.inf)
-    k, p, mode, step = jax.lax.fori_loop(0, options.n_k_iterations, body, init)
+    k0 = jnp.asarray(k0, dtype=float)
+    init = (k0, k0, jnp.asarray(0.0), jnp.asarray(0j), reference.astype(complex), jnp.inf)
+    k, _, _, p, mode, step = jax.lax.fori_loop(0, options.n_k_iterations, body, init)
     converged = step <= options.k_tolerance * jnp.maximum(1.0, k)
     return p, mode, k, converged
 
@@ -169,12 +200,19 @@ class PKCurves(NamedTuple):
     converged: Bool[Array, "n_u n"]
 
 
-def speed_grid(vmax: ArrayLike, options: PKOptions = DEFAULT_PK_OPTIONS) -> Float[Array, " n_u"]:
-    """The increasing p-k speed grid (see :class:`PKOptions`)."""
-    f = options.low_speed_fraction
-    return jnp.asarray(vmax, dtype=float) * (
-        f + (1.0 - f) * jnp.linspace(0.0, 1.0, options.n_speeds)
-    )
+def speed_grid(
+    section: Section, vmax: ArrayLike, options: PKOptions = DEFAULT_PK_OPTIONS
+) -> Float[Array, " n_u"]:
+    """The increasing geometric p-k speed grid (see :class:`PKOptions`), ``(n_speeds,)``.
+
+    From ``min(omega_i) / rest_reduced_frequency`` to ``vmax`` (the lower end at
+    most ``vmax / 100``, so the grid never folds for a tiny ``vmax``).
+    """
+    vmax = jnp.asarray(vmax, dtype=float)
+    low = jnp.min(uncoupled_frequencies(section)) / options.rest_reduced_frequency
+    log_low = jnp.log(jnp.minimum(low, vmax / 100.0))
+    t = jnp.linspace(0.0, 1.0, options.n_speeds)
+    return jnp.exp(log_low + t * (jnp.log(vmax) - log_low))
 
 
 def _in_vacuo_modes(section: Section) -> tuple[Array, Array]:
@@ -203,17 +241,31 @@ def pk_curves(
 
     Returns:
         :class:`PKCurves`.
+
+    Raises:
+        ValueError: for a concrete ``vmax`` that is not finite and positive, or a
+            concrete section out of range (traced inputs are not checked here;
+            :func:`pk_analysis` gives an invalid lane ``Status.INVALID_INPUT``).
     """
+    check_range("vmax", vmax, 0.0)
+    section.validate()
+    return _sweep(section, wake, vmax, options, speeds)
+
+
+def _sweep(section, wake, vmax, options: PKOptions, speeds=None) -> PKCurves:
+    """:func:`pk_curves` without the input checks."""
     section = jax.lax.stop_gradient(section)
-    us = speed_grid(vmax, options) if speeds is None else jnp.asarray(speeds, dtype=float)
+    us = speed_grid(section, vmax, options) if speeds is None else jnp.asarray(speeds, float)
     omega0, modes0 = _in_vacuo_modes(section)
     perms = _permutations(section.n_dof)
 
     def step(carry, u):
-        ks, refs = carry
+        omegas, refs = carry
+        # Start each mode at its previous frequency: on the geometric grid the
+        # previous reduced frequency is off by the grid ratio, the frequency is not.
         p, vec, k, conv = jax.vmap(
             lambda k0, ref: _converge_k(section, u, k0, ref, wake, options), in_axes=(0, 1)
-        )(ks, refs)
+        )(omegas / u, refs)
         vec = vec.T  # columns are modes
         # Keep a one-to-one assignment (two modes may not claim the same root).
         mac = _mac(refs, vec)
@@ -221,13 +273,16 @@ def pk_curves(
         p, vec, k, conv = p[order], vec[:, order], k[order], conv[order]
         # Two iterations that ended on the same root: the worse-matching one has lost
         # its mode (typically a heavily damped branch past flutter); flag it.
+        # (A tie -- both matching equally -- loses the later column: one of them has.)
         fit = mac[jnp.arange(p.shape[0]), order]
         same = jnp.abs(p[:, None] - p[None, :]) <= 1e-7 * jnp.abs(p[:, None])
         same = same & ~jnp.eye(p.shape[0], dtype=bool)
-        lost = jnp.any(same & (fit[:, None] < fit[None, :]), axis=1)
-        return (k, vec), (p, vec, k, conv & ~lost)
+        later = jnp.arange(p.shape[0])[:, None] > jnp.arange(p.shape[0])[None, :]
+        worse = (fit[:, None] < fit[None, :]) | ((fit[:, None] == fit[None, :]) & later)
+        lost = jnp.any(same & worse, axis=1)
+        return (k * u, vec), (p, vec, k, conv & ~lost)
 
-    init = (omega0 / us[0], modes0.astype(complex))
+    init = (omega0, modes0.astype(complex))
     _, (p, vec, k, conv) = jax.lax.scan(step, init, us)
     vec = jax.vmap(jax.vmap(lambda v: normalise_mode(section, v), in_axes=1, out_axes=1))(vec)
     re, im = jnp.real(p), jnp.imag(p)
@@ -238,10 +293,12 @@ class PKAnalysis(NamedTuple):
     """Full p-k result (fields as in :class:`~jaxflutter.vg.VGAnalysis`).
 
     Attributes:
-        result: onset (flutter, or divergence from ``divergence_speed`` when first).
-        flutter: the p-k flutter crossing alone.
-        flutter_mode: column of the fluttering mode, -1 if none.
-        unstable_at_low_speed: ``Re p > 0`` at the lowest speed of the grid, ``(n_dof,)``.
+        result: onset (flutter, a mode unstable from rest, or divergence from
+            ``divergence_speed`` when first; see :func:`~jaxflutter.onset.assemble_onset`).
+        flutter: the p-k flutter result alone.
+        flutter_mode: column of the fluttering (or unstable-from-rest) mode, -1 if none.
+        unstable_at_low_speed: ``2 Re p / Im p > ROUND_OFF_DAMPING`` at the lowest
+            speed of the grid (every mode at rest), ``(n_dof,)``.
         divergence_speed: static divergence speed (``inf`` if none).
         curves: the tracked :class:`PKCurves`.
     """
@@ -254,8 +311,13 @@ class PKAnalysis(NamedTuple):
     curves: PKCurves
 
 
+def _neutral_offset(curves: PKCurves) -> Array:
+    """``Re p - ROUND_OFF_DAMPING Im p / 2``: > 0 where ``g = 2 Re p / Im p`` exceeds round-off."""
+    return curves.growth_rate - 0.5 * ROUND_OFF_DAMPING * curves.frequency
+
+
 def _lowest_crossing(curves: PKCurves, vmax: Array):
-    u, g = curves.speed[:, None], curves.growth_rate
+    u, g = curves.speed[:, None], _neutral_offset(curves)
     g0, g1 = g[:-1], g[1:]
     u0, u1 = u[:-1], u[1:]
     ok = (g0 <= 0) & (g1 > 0) & jnp.isfinite(g0) & jnp.isfinite(g1)
@@ -278,37 +340,46 @@ def pk_analysis(
 
     The flutter speed is differentiable in the section fields: at the root,
     ``Re p(U; theta) = 0`` with ``k = Im p / U`` is exactly the V-g condition
-    ``g(k; theta) = 0``, so the implicit derivative is taken on that form (the
-    converged ``k`` iteration is not differentiated through).
+    ``g(k; theta) = 0``, so the implicit derivative is taken on that form
+    (:func:`~jaxflutter.vg.neutral_point`; the converged ``k`` iteration is not
+    differentiated through). The result does not depend on ``vmax`` beyond
+    whether the onset lies below it.
 
     Args:
         section: one section.
         wake: ``"exact"`` (default), a lag approximation, or ``QUASI_STEADY``.
-        vmax: upper end of the speed range, ``V / (b omega_alpha)``.
+        vmax: upper end of the speed range, ``V / (b omega_alpha)``, finite and > 0.
         options: grid and iteration settings (static).
 
     Returns:
-        :class:`PKAnalysis`.
+        :class:`PKAnalysis`. Under ``vmap`` a lane with invalid parameters has
+        ``Status.INVALID_INPUT`` and NaN fields.
+
+    Raises:
+        ValueError: for a concrete ``vmax`` that is not finite and positive, or a
+            concrete section out of range.
     """
-    vmax = jnp.asarray(vmax, dtype=float)
-    curves = pk_curves(section, wake, vmax, options)
+    section, vmax, valid = checked_inputs(section, vmax)
+    curves = _sweep(section, wake, vmax, options)
+    held_curves = jax.lax.stop_gradient(curves)
     held = jax.lax.stop_gradient(section)
-    found, j, mode = _lowest_crossing(jax.lax.stop_gradient(curves), vmax)
-    u_a, u_b = curves.speed[j], curves.speed[j + 1]
-    g_a, g_b = curves.growth_rate[j, mode], curves.growth_rate[j + 1, mode]
-    k_start = curves.reduced_frequency[j + 1, mode]
-    reference = curves.eigenvector[j + 1, :, mode]
+    found, j, mode = _lowest_crossing(held_curves, vmax)
+    offset = _neutral_offset(held_curves)
+    u_a, u_b = held_curves.speed[j], held_curves.speed[j + 1]
+    g_a, g_b = offset[j, mode], offset[j + 1, mode]
+    k_start = held_curves.reduced_frequency[j + 1, mode]
+    reference = held_curves.eigenvector[j + 1, :, mode]
 
     def growth(u):
-        p, vec, k, conv = _converge_k(held, u, k_start, reference, wake, options)
-        return jnp.real(p), (p, vec, k, conv)
+        p, vec, k, conv = _converge_k(held, u, k_start * u_b / u, reference, wake, options)
+        return jnp.real(p) - 0.5 * ROUND_OFF_DAMPING * jnp.imag(p), (p, vec, k, conv)
 
     def grid_aux(i):
         return (
-            curves.eigenvalue[i, mode],
-            curves.eigenvector[i, :, mode],
-            curves.reduced_frequency[i, mode],
-            curves.converged[i, mode],
+            held_curves.eigenvalue[i, mode],
+            held_curves.eigenvector[i, :, mode],
+            held_curves.reduced_frequency[i, mode],
+            held_curves.converged[i, mode],
         )
 
     u_root, (p, vector, k_root, k_conv), done = _illinois(
@@ -325,6 +396,8 @@ def pk_analysis(
     converged = done & k_conv
     # Harmless stand-ins where there is no crossing (keeps masked derivatives finite).
     ok = found & (jnp.imag(p) > 0)
+    # A refinement that ended on a non-oscillatory root is no flutter point.
+    converged = converged & ok
     p = jnp.where(ok, p, 1j)
     k_root = jnp.where(ok, k_root, 1.0)
     u_root = jnp.where(ok, u_root, 1.0)
@@ -333,32 +406,40 @@ def pk_analysis(
     # Differentiable speed: at the root Re p = 0 and k = Im p / U is the V-g
     # condition g(k) = 0 with Lambda = 1 / (Im p)^2 and the same mode, so the
     # implicit derivative is taken on the V-g form (no iteration is differentiated).
-    lam_held = (1.0 + 0j) / jnp.imag(p) ** 2
-
-    def g_of_k(k):
-        lam = _root_eigenvalue(vg_matrix(section, k, wake), lam_held, vector)
-        return jnp.imag(lam) / jnp.real(lam)
-
-    k_diff = jax.lax.custom_root(g_of_k, k_root, lambda _, x: x, _scalar_tangent_solve)
-    lam = _root_eigenvalue(vg_matrix(section, k_diff, wake), lam_held, vector)
+    k_diff, lam = neutral_point(section, wake, k_root, (1.0 + 0j) / jnp.imag(p) ** 2, vector)
     omega_diff = 1.0 / jnp.sqrt(jnp.real(lam))
     # Value from the p-k solve (Im p, U); derivative from the V-g form of the same root.
     speed = u_root + (omega_diff / k_diff - jax.lax.stop_gradient(omega_diff / k_diff))
     omega = jnp.imag(p) + (omega_diff - jax.lax.stop_gradient(omega_diff))
-    slope = (g_b - g_a) / (u_b - u_a)
 
-    low = curves.growth_rate[0] > 0
-    from_rest = jnp.any(low)
-    finite = jnp.all(jnp.isfinite(curves.eigenvalue[0]))
-    status = status_code(finite, found, converged, from_rest)
-    flutter, result, u_div = flutter_then_divergence(
-        section, found, speed, omega, omega / speed, vector, status, slope, vmax
+    low, from_rest, rest = rest_state(held_curves.damping[0], held_curves.speed[0])
+    crossing = Crossing(
+        found=found,
+        speed=speed,
+        frequency=omega,
+        reduced_frequency=omega / speed,
+        eigenvector=vector,
+        converged=converged,
+        slope=(g_b - g_a) / (u_b - u_a),
+        from_rest=from_rest,
+        rest_speed=held_curves.speed[0],
+        rest_frequency=held_curves.frequency[0, rest],
+        rest_reduced_frequency=held_curves.reduced_frequency[0, rest],
+        rest_eigenvector=held_curves.eigenvector[0, :, rest],
+        finite=jnp.all(jnp.isfinite(held_curves.eigenvalue)),
+        # A mode whose k iteration failed, or that lost its root to another mode,
+        # may hide a lower crossing: the onset is only certified below that speed.
+        uncertain_from=jnp.min(
+            jnp.where(jnp.all(held_curves.converged, axis=1), jnp.inf, held_curves.speed)
+        ),
     )
+    flutter, result, u_div = assemble_onset(section, valid, vmax, crossing)
+    flutter_mode = jnp.where(from_rest, rest, jnp.where(found, mode, -1))
     return PKAnalysis(
         result=result,
         flutter=flutter,
-        flutter_mode=jnp.where(found, mode, -1).astype(jnp.int32),
-        unstable_at_low_speed=low,
+        flutter_mode=jnp.where(valid, flutter_mode, -1).astype(jnp.int32),
+        unstable_at_low_speed=low & valid,
         divergence_speed=u_div,
         curves=curves,
     )

@@ -19,6 +19,7 @@ import jaxflutter as jf
 from jaxflutter.flutter import Kind, Status
 from jaxflutter.pk import PKOptions, pk_analysis, pk_curves, pk_flutter, pk_matrix, speed_grid
 
+from .test_onset import reference
 from .test_validation import _batch, solved
 from .test_vg import _damped_batch
 
@@ -50,26 +51,27 @@ def test_pk_matrix_is_exact_on_the_neutral_line():
 
 def test_pk_equals_vg_with_structural_damping():
     """p-k and V-g agree at g_s = 0.5 % as well (to 1e-9), and report the same mode,
-    eigenvector, and low-speed flags (the wd = 0.8, g_s = 0 camber mode is unstable from
-    the lowest speed in both)."""
+    eigenvector, and low-speed flags; the wd = 0.8, g_s = 0 near-neutral crossing at
+    U ~ 0.0026 (k ~ 573) too -- the p-k grid now reaches it (every mode at k >= 1e4 at its
+    lowest speed) instead of calling the section unstable from rest."""
     _, vg, pk = _damped_pk()
+    u_pk, u_vg = np.asarray(pk.flutter.speed), np.asarray(vg.flutter.speed)
+    np.testing.assert_allclose(u_pk[1:], u_vg[1:], rtol=1e-9)
+    # At the near-neutral crossing dg/dU is tiny: both sit within [E]'s tolerance (the
+    # speed a g resolution of 1e-12 allows), not within 1e-9 of each other.
+    ref = reference("wd 0.8, g_s 0 (near-neutral)")
+    assert abs(u_pk[0] - ref.speed) <= ref.speed_tolerance()
+    assert abs(u_vg[0] - ref.speed) <= ref.speed_tolerance()
     np.testing.assert_allclose(
-        np.asarray(pk.flutter.speed[1:]), np.asarray(vg.flutter.speed[1:]), rtol=1e-9
+        np.asarray(pk.flutter.frequency), np.asarray(vg.flutter.frequency), rtol=1e-9
     )
     np.testing.assert_allclose(
-        np.asarray(pk.flutter.frequency[1:]), np.asarray(vg.flutter.frequency[1:]), rtol=1e-9
+        np.asarray(pk.flutter.eigenvector), np.asarray(vg.flutter.eigenvector), atol=1e-7
     )
-    np.testing.assert_allclose(
-        np.asarray(pk.flutter.eigenvector[1:]), np.asarray(vg.flutter.eigenvector[1:]), atol=1e-7
-    )
-    assert np.asarray(pk.flutter_mode[1:]).tolist() == np.asarray(vg.flutter_mode[1:]).tolist()
-    assert (
-        np.asarray(pk.unstable_at_low_speed).tolist()
-        == np.asarray(vg.unstable_at_low_speed).tolist()
-    )
-    assert int(pk.result.status[0]) == Status.UNSTABLE_FROM_REST
-    assert np.all(np.asarray(pk.result.status[1:]) == Status.CONVERGED)
-    assert np.all(np.asarray(pk.result.kind[1:]) == Kind.FLUTTER)
+    assert np.asarray(pk.flutter_mode).tolist() == np.asarray(vg.flutter_mode).tolist()
+    assert not np.any(np.asarray(pk.unstable_at_low_speed))
+    assert np.all(np.asarray(pk.result.status) == Status.CONVERGED)
+    assert np.all(np.asarray(pk.result.kind) == Kind.FLUTTER)
 
 
 def test_curves_cross_zero_at_the_flutter_speed():
@@ -117,9 +119,12 @@ def test_zero_damping_cases_agree_with_vg():
 
 
 def test_options_and_grid():
-    opts = PKOptions(n_speeds=20, low_speed_fraction=0.1)
-    us = np.asarray(speed_grid(3.0, opts))
-    assert us.shape == (20,) and us[0] == pytest.approx(0.3) and us[-1] == pytest.approx(3.0)
+    """The speed grid is geometric from min(omega_i) / rest_reduced_frequency to vmax."""
+    opts = PKOptions(n_speeds=20, rest_reduced_frequency=1e3)
+    s = jf.thin_plate_section(0.0, 0.2, 0.5, 1.5)
+    us = np.asarray(speed_grid(s, 3.0, opts))
+    assert us.shape == (20,) and us[0] == pytest.approx(0.5e-3) and us[-1] == pytest.approx(3.0)
+    np.testing.assert_allclose(us[1:] / us[:-1], (3.0 / 0.5e-3) ** (1 / 19), rtol=1e-12)
     c = pk_curves(jf.thin_plate_section(0.0, 0.2, dofs="camber"), "exact", 1.0, opts)
     assert c.eigenvalue.shape == (20, 1) and bool(np.all(np.asarray(c.converged)))
 

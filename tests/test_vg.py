@@ -1,8 +1,9 @@
 """The V-g (k) method: sign convention, tracking and labels, root accuracy, flags, derivatives.
 
-Independent sources: the paper (``shared/paper``; Sec. 4.1, Sec. 4.3, Table 1), SciPy
-(``eigh`` for the in-vacuo modes, ``hankel2`` through ``test_validation.theodorsen_ref``,
-``brentq``). The solved cases and compiled solvers are shared with ``test_validation``.
+Independent sources: the paper (Sec. 4.1, Sec. 4.3, Table 1), SciPy (``eigh`` for the
+in-vacuo modes, ``brentq``), and [E] ``conftest.paper_vg_flutter``: the paper's equations
+assembled in NumPy with SciPy's ``hankel2`` C(k), scanned on a dense k grid. The solved cases
+and compiled solvers are shared with ``test_validation``.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from jaxflutter.vg import (
     wake_function,
 )
 
+from .conftest import paper_vg_flutter
 from .test_validation import _VG, _batch, solved
 
 
@@ -97,33 +99,53 @@ def test_low_speed_modes_are_in_vacuo_modes_with_apparent_mass():
         np.testing.assert_allclose(np.sort(low), omega, rtol=2e-3)
 
 
-@pytest.mark.parametrize(
-    ("index", "expected", "label"),
-    [
-        # (|v_zeta|, arg v_zeta, |v_alpha|, arg v_alpha) from Table 1 (camber = 1 at 0 deg)
-        (0, (0.3, 0.0, 0.008, -146.0), "camber"),  # region A, wd = 0.1
-        (1, (0.2, 180.0, 0.04, 87.0), "plunge"),  # region B, wd = 0.5
-        (2, (0.09, 175.0, 0.09, 78.0), "camber"),  # region C, wd = 1.5
-    ],
-)
-def test_table1_flutter_eigenvectors(index, expected, label):
-    """Paper Table 1 (a = 0, kappa = 0.2, wz = 1; here g_s = 0, which reproduces it):
-    moduli to the printed digit (+-0.05 on 0.3, 0.005 on 0.04, 0.0005 on 0.008; +-0.01 on
-    the 0.09 values, since region C's |v_zeta| comes out 0.082), phases to +-1 deg.
-    Labels: regions A and C flutter in the camber-labelled mode (Sec. 4.3: "dominated by
-    the camber mode", "it is the camber dof which eventually becomes unstable"). In region
-    B the fluttering mode (omega = 1.43, camber-dominated in amplitude) is the coupled mode
-    that stretches the plunge spring, above both uncoupled frequencies; the labelling (share
-    plus frequency nearest the dof's own) calls it plunge -- the paper does not name it."""
+#: Paper Table 1 (a = 0, kappa = 0.2, wz = 1; camber = 1 at 0 deg): wd -> (|v_zeta|,
+#: arg v_zeta, |v_alpha|, arg v_alpha) as printed, and the dof labelling the fluttering mode.
+TABLE1 = {
+    0.1: ((0.3, 0.0, 0.008, -146.0), "camber"),  # region A
+    0.5: ((0.2, 180.0, 0.04, 87.0), "plunge"),  # region B
+    1.5: ((0.09, 175.0, 0.09, 78.0), "camber"),  # region C
+}
+
+
+def _half_unit(printed: float) -> float:
+    """Half a unit of the last printed digit of a one-significant-digit value (0.3 -> 0.05)."""
+    return 0.5 * 10.0 ** np.floor(np.log10(printed))
+
+
+@functools.cache
+def _table1_reference(wd):
+    s = jf.thin_plate_section(0.0, 0.2, 1.0, wd)
+    return paper_vg_flutter(s, 2.0, k_max=1e4, k_min=1e-3, n_k=40_000)
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_table1_flutter_eigenvectors(index):
+    """The flutter eigenvector (here g_s = 0) equals [E]'s at the same neutral point to 1e-6,
+    and the paper's Table 1 to its printed precision (half a unit of the last digit: +-0.05
+    on 0.3 and 0.2, +-0.005 on 0.04 and 0.09, +-0.0005 on 0.008; phases +-0.5 deg) -- except
+    region C's |v_zeta|, printed 0.09, which the model gives as 0.082 in both jaxflutter and
+    [E] (a disagreement with the paper, asserted as such, not hidden in a wider band).
+    Labels: regions A and C flutter in the camber-labelled mode (Sec. 4.3: "dominated by the
+    camber mode", "it is the camber dof which eventually becomes unstable"). In region B the
+    fluttering mode (omega = 1.43, camber-dominated in amplitude) is the coupled mode that
+    stretches the plunge spring, above both uncoupled frequencies; the labelling (share plus
+    frequency nearest the dof's own) calls it plunge -- the paper does not name it."""
+    wd = (0.1, 0.5, 1.5)[index]
+    (mod_z, arg_z, mod_a, arg_a), label = TABLE1[wd]
     r = solved("3-dof")["vg"]
     v = np.asarray(r.flutter.eigenvector[index])
-    mod_z, arg_z, mod_a, arg_a = expected
+    ref = _table1_reference(wd)
+    np.testing.assert_allclose(v, ref.eigenvector, atol=1e-6)
     assert abs(v[2] - 1.0) < 1e-12
-    tol = {0.3: 0.05, 0.2: 0.01, 0.09: 0.01, 0.04: 0.005, 0.008: 0.0005}
-    assert abs(abs(v[0]) - mod_z) <= tol[mod_z]
-    assert abs(abs(v[1]) - mod_a) <= tol[mod_a]
+    if wd == 1.5:
+        assert abs(abs(v[0]) - mod_z) > _half_unit(mod_z)  # the documented disagreement
+        assert abs(v[0]) == pytest.approx(0.082, abs=5e-4)
+    else:
+        assert abs(abs(v[0]) - mod_z) <= _half_unit(mod_z)
+    assert abs(abs(v[1]) - mod_a) <= _half_unit(mod_a)
     for got, want in ((np.degrees(np.angle(v[0])), arg_z), (np.degrees(np.angle(v[1])), arg_a)):
-        assert abs((got - want + 180.0) % 360.0 - 180.0) <= 1.0
+        assert abs((got - want + 180.0) % 360.0 - 180.0) <= 0.5
     assert jf.DOF_NAMES[int(r.flutter_mode[index])] == label
 
 
@@ -148,8 +170,8 @@ def test_refined_root_is_a_neutral_point():
 
 @functools.cache
 def _damped_batch():
-    """Three 3-dof sections (a = 0, kappa = 0.2, wz = 1): wd = 0.8 at g_s = 0 (camber mode
-    unstable from rest), wd = 0.5 and 1.5 at g_s = 0.5 % (the paper's Sec. 4.3 setting)."""
+    """Three 3-dof sections (a = 0, kappa = 0.2, wz = 1): wd = 0.8 at g_s = 0 (a near-neutral
+    branch), wd = 0.5 and 1.5 at g_s = 0.5 % (the paper's Sec. 4.3 setting)."""
     sections = [
         jf.thin_plate_section(0.0, 0.2, 1.0, 0.8),
         jf.thin_plate_section(0.0, 0.2, 1.0, 0.5, structural_damping=0.005),
@@ -158,17 +180,21 @@ def _damped_batch():
     return sections, _VG(_batch(sections), 2.0)
 
 
-def test_modes_unstable_at_low_speed_are_reported():
+def test_near_neutral_low_speed_branch_is_an_onset_not_unstable_from_rest():
     """MODEL.md: mild instabilities at very low speed exist at g_s = 0; report them. For
-    wd = 0.8 the camber mode has g > 0 from the lowest speed on (the state space agrees:
-    its onset is at V* < 0.01); V-g flags it and returns the lowest upward crossing with
-    status UNSTABLE_FROM_REST. 0.5 % damping removes it (Sec. 4.2)."""
+    wd = 0.8 one branch is near-neutral at low speed, but stable at rest ([E]: g < 0 at
+    k = 1e4, as the wake takes energy); it crosses at k ~ 573, U ~ 0.0026. V-g reports that
+    crossing ([E]'s speed, to its tolerance) as a converged onset -- not "unstable from rest";
+    the state space (fit wake) also has its onset below 0.01. 0.5 % damping removes it
+    (Sec. 4.2): the other two sections flutter at ordinary speeds."""
     sections, r = _damped_batch()
-    low = np.asarray(r.unstable_at_low_speed)
-    assert low[0].tolist() == [False, False, True]
-    assert int(r.result.status[0]) == Status.UNSTABLE_FROM_REST
-    assert not low[1:].any()
-    assert np.all(np.asarray(r.result.status[1:]) == Status.CONVERGED)
+    assert not np.any(np.asarray(r.unstable_at_low_speed))
+    assert np.all(np.asarray(r.result.status) == Status.CONVERGED)
+    ref = paper_vg_flutter(sections[0], 2.0, k_max=1e4, k_min=1e-3, n_k=40_000)
+    assert not ref.unstable_at_highest_k
+    assert abs(float(r.result.speed[0]) - ref.speed) <= ref.speed_tolerance()
+    assert ref.reduced_frequency == pytest.approx(573.0, rel=0.01)
+    assert np.all(np.asarray(r.result.speed[1:]) > 0.3)
     assert float(flutter_speed(sections[0], FIT8, 2.0).speed) < 0.01
 
 
