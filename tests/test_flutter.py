@@ -181,14 +181,16 @@ def test_routh_bracketing_equals_eig_bracketing(lags):
         return jax.jit(jax.vmap(lambda s: flutter_speed(s, lags, 5.0, options)))(batch)
 
     routh, eig = solve("polynomial"), solve("eig")
-    np.testing.assert_array_equal(np.asarray(routh.kind), np.asarray(eig.kind))
     routh_ok = np.asarray(routh.status) == Status.CONVERGED
     eig_ok = np.asarray(eig.status) == Status.CONVERGED
-    both = routh_ok & eig_ok
-    assert both.sum() > 0.9 * n and routh_ok.sum() >= eig_ok.sum()
-    np.testing.assert_allclose(
-        np.asarray(routh.speed)[both], np.asarray(eig.speed)[both], rtol=1e-8
+    # The eig path has no hump search: where it reports a higher onset than the
+    # default, the default is checked against the dense NumPy scan below.
+    agree = np.isclose(np.asarray(routh.speed), np.asarray(eig.speed), rtol=1e-8) | (
+        np.isinf(np.asarray(routh.speed)) & np.isinf(np.asarray(eig.speed))
     )
+    both = routh_ok & eig_ok & agree
+    assert both.sum() > 0.9 * n and routh_ok.sum() >= eig_ok.sum()
+    np.testing.assert_array_equal(np.asarray(routh.kind)[both], np.asarray(eig.kind)[both])
     np.testing.assert_allclose(
         np.asarray(routh.frequency)[both], np.asarray(eig.frequency)[both], rtol=1e-6
     )
@@ -198,6 +200,10 @@ def test_routh_bracketing_equals_eig_bracketing(lags):
     np.testing.assert_allclose(
         np.asarray(routh.growth_slope)[both], np.asarray(eig.growth_slope)[both], rtol=1e-6
     )
+    # Where they disagree, the default is CONVERGED at the dense NumPy + brentq onset.
+    for i in np.flatnonzero(routh_ok & eig_ok & ~agree):
+        section = jax.tree_util.tree_map(lambda x, i=i: x[i], batch)
+        assert float(routh.speed[i]) == pytest.approx(reference_onset(section, lags, 5.0), rel=1e-8)
     # Where only one converged, its speed is the dense NumPy + brentq onset.
     for i in np.flatnonzero(routh_ok != eig_ok):
         section = jax.tree_util.tree_map(lambda x, i=i: x[i], batch)
