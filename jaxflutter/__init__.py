@@ -19,6 +19,8 @@ from .constraints import design_ks_damping_constraint, ks_aggregate, ks_damping_
 from .design import (
     Design,
     DesignFlutter,
+    UnitWarning,
+    check_units,
     design_divergence_speed,
     design_flutter,
     design_properties,
@@ -57,7 +59,7 @@ from .matrices import (
     structural_damping_matrix,
 )
 from .pk import PKOptions, pk_analysis, pk_curves, pk_flutter
-from .section import DOF_NAMES, Section, parse_dofs, thin_plate_section
+from .section import DOF_NAMES, RangeWarning, Section, parse_dofs, thin_plate_section
 from .statespace import (
     QUASI_STEADY,
     StateMatrixCoefficients,
@@ -87,6 +89,8 @@ __all__ = [
     "LAG_APPROXIMATIONS",
     "QUASI_STEADY",
     "FlutterResult",
+    "RangeWarning",
+    "UnitWarning",
     "Kind",
     "LagApproximation",
     "Response",
@@ -98,6 +102,7 @@ __all__ = [
     "UnstableInterval",
     "aero_matrices",
     "analytic_transfer_function",
+    "check_units",
     "camber_shape",
     "camber_stiffness",
     "camber_stiffness_curve",

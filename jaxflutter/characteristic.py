@@ -162,9 +162,15 @@ def characteristic_polynomial(
 def coefficients_at(chi: Float[Array, "m1 q"], speed: ArrayLike) -> list[Array]:
     """``[c_0(U), ..., c_m(U)]``, coefficients of ``chi(., U)`` in ``sigma``, any speed shape."""
     speed = jnp.asarray(speed)
-    powers = jnp.stack([speed**p for p in range(chi.shape[1])])
-    values = jnp.tensordot(chi, powers, axes=1)
-    return [values[k] for k in range(chi.shape[0])]
+    # Horner's rule, one row at a time: elementwise work that XLA fuses (a
+    # contraction with the powers of U becomes tiny batched matmuls under vmap).
+    out = []
+    for k in range(chi.shape[0]):
+        value = chi[k, -1] * jnp.ones_like(speed)
+        for p in range(chi.shape[1] - 2, -1, -1):
+            value = value * speed + chi[k, p]
+        out.append(value)
+    return out
 
 
 def _shifted(chi: Array, speed: ArrayLike, tol: float) -> list[Array]:

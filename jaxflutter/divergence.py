@@ -28,7 +28,20 @@ def divergence_speeds(section: Section) -> Array:
     real = jnp.abs(jnp.imag(mu)) <= 1e-9 * jnp.maximum(jnp.abs(mu), 1e-300)
     ok = real & (jnp.real(mu) > 0)
     safe = jnp.where(ok, jnp.real(mu), 1.0)
-    return jnp.where(valid, jnp.sort(jnp.where(ok, 1.0 / jnp.sqrt(safe), jnp.inf)), jnp.nan)
+    return jnp.where(valid, sort_few(jnp.where(ok, 1.0 / jnp.sqrt(safe), jnp.inf)), jnp.nan)
+
+
+def sort_few(values: Array) -> Array:
+    """``jnp.sort`` of a short 1-D array by ranking (``O(n^2)`` comparisons, one scatter).
+
+    For the handful of divergence speeds: a general sort under ``vmap`` costs
+    more on CPU than the eigenproblem that produced them. Ties keep their order.
+    """
+    index = jnp.arange(values.shape[0])
+    before = (values[None, :] < values[:, None]) | (
+        (values[None, :] == values[:, None]) & (index[None, :] < index[:, None])
+    )
+    return jnp.zeros_like(values).at[jnp.sum(before, axis=1)].set(values)
 
 
 def divergence_speed(section: Section) -> Array:

@@ -420,7 +420,27 @@ def screening_grid(
             approach,
         ]
     )
-    return jnp.sort(jnp.concatenate([speed_grid(vmax, options.n_grid, options.n_low), extra]))
+    return _merge_sorted(speed_grid(vmax, options.n_grid, options.n_low), extra)
+
+
+def _merge_sorted(ascending: Array, extra: Array) -> Array:
+    """``sort(concatenate([ascending, extra]))`` for an ascending array and a few extras.
+
+    By counting comparisons (``O(n m)`` for ``m`` extras) and one scatter: a
+    general sort under ``vmap`` costs several times the Routh screening itself.
+    """
+    n, m = ascending.shape[0], extra.shape[0]
+    index = jnp.arange(m)
+    # Rank of each extra among the extras (ties by position), then among all.
+    rank = jnp.sum(
+        (extra[None, :] < extra[:, None])
+        | ((extra[None, :] == extra[:, None]) & (index[None, :] < index[:, None])),
+        axis=1,
+    )
+    extra_position = rank + jnp.sum(ascending[None, :] <= extra[:, None], axis=1)
+    base_position = jnp.arange(n) + jnp.sum(extra[None, :] < ascending[:, None], axis=1)
+    out = jnp.zeros(n + m, dtype=ascending.dtype)
+    return out.at[base_position].set(ascending).at[extra_position].set(extra)
 
 
 #: The golden-section ratio, by which each step of the dip search shrinks its interval.
@@ -512,18 +532,27 @@ def _lowest_bracket(chi: Array, grid: Array, tol: float, n_lag: int, options: So
     Routh-tested. ``certified`` is false when more dips than were examined
     lie below the onset and none of those examined was unstable.
     """
-    # One grid speed at a time: under vmap each step works on arrays of the
-    # batch size, which stay in cache (the whole grid at once is memory-bound).
+    # Half the grid at a time: one speed per step pays XLA's per-kernel cost
+    # 60 times over (each Routh entry is its own small kernel under vmap), the
+    # whole grid at once makes the batch's arrays spill from cache.
     stable, margin, slope = jax.lax.map(
-        lambda u: hurwitz_screen(chi, u, tol, n_lag, slope=True), grid
+        lambda u: hurwitz_screen(chi, u, tol, n_lag, slope=True),
+        grid,
+        batch_size=-(-grid.shape[0] // 2),
     )
     n = grid.shape[0]
     found_grid = jnp.any(~stable)
     first = jnp.where(found_grid, jnp.argmax(~stable), n)
     cell = jnp.arange(n - 1)
     dip = _dips(grid, stable, margin, slope) & (cell + 1 < first)
-    # The lowest n_dips cells with a dip.
-    cells = jnp.argsort(jnp.where(dip, cell, n))[: options.n_dips]
+    # The lowest n_dips cells with a dip (a sort under vmap costs more than the rest).
+    cells = []
+    remaining = dip
+    for _ in range(options.n_dips):
+        lowest = jnp.where(jnp.any(remaining), jnp.argmax(remaining), n - 2)
+        cells.append(lowest)
+        remaining = remaining & (cell != lowest)
+    cells = jnp.stack(cells)
     hit = _search_dips(chi, grid[cells], grid[cells + 1], tol, n_lag, options.n_dip_steps)
     hump = dip[cells] & jnp.isfinite(hit)
     k = jnp.argmax(hump)
@@ -664,6 +693,8 @@ def _onset(
         raise ValueError(f"bracket must be 'polynomial' or 'eig', got {options.bracket!r}")
     if options.confirm not in ("inverse", "eig"):
         raise ValueError(f"confirm must be 'inverse' or 'eig', got {options.confirm!r}")
+    if options.n_dips < 1:
+        raise ValueError(f"n_dips must be >= 1, got {options.n_dips}")
     vmax_given = vmax = jnp.asarray(vmax, dtype=float)
     valid = valid_mask(section) & (vmax > 0.0) & (vmax <= MAX_VMAX)
     # An invalid lane's result is masked below; a finite stand-in vmax keeps its
@@ -714,7 +745,7 @@ def _onset(
     )
     speed = jnp.where(found & finite, root, jnp.where(finite, jnp.inf, jnp.nan))
     speed = jnp.where(valid, speed, jnp.nan)
-    return speed, status, held
+    return speed, status, held, static_divergence
 
 
 def onset_speed(
@@ -733,7 +764,7 @@ def onset_speed(
             a concrete section out of range.
     """
     _check_inputs(section, vmax)
-    speed, status, _ = _onset(section, lags, vmax, options)
+    speed, status, _, _ = _onset(section, lags, vmax, options)
     return speed, status
 
 
@@ -772,7 +803,22 @@ def _flutter_speed(
     options: SolverOptions = DEFAULT_OPTIONS,
 ) -> FlutterResult:
     """Onset of flutter or divergence for one section: see :func:`flutter_speed`."""
-    speed, status, held = _onset(section, lags, vmax, options)
+    return flutter_speed_and_divergence(section, lags, vmax, options)[0]
+
+
+def flutter_speed_and_divergence(
+    section: Section,
+    lags: LagApproximation,
+    vmax: ArrayLike = 5.0,
+    options: SolverOptions = DEFAULT_OPTIONS,
+) -> tuple[FlutterResult, Float[Array, ""]]:
+    """:func:`flutter_speed` (no input checks) and the lowest static divergence speed.
+
+    The divergence speed (``inf`` if none, NaN for an invalid traced section)
+    is the one the solve computes anyway, not differentiated; sweeps use it
+    instead of a second :func:`~jaxflutter.divergence.divergence_speed`.
+    """
+    speed, status, held, static_divergence = _onset(section, lags, vmax, options)
     found = jnp.isfinite(speed)
     safe_speed = jnp.where(found, speed, jnp.asarray(vmax, dtype=float))
     coefficients = state_matrix_coefficients(section, lags)
@@ -795,7 +841,7 @@ def _flutter_speed(
     divergence = frequency <= options.frequency_tolerance * frequency_scale
     frequency = jnp.where(divergence, 0.0, frequency)
     nan = jnp.nan
-    return FlutterResult(
+    result = FlutterResult(
         speed=speed,
         frequency=jnp.where(found, frequency, nan),
         reduced_frequency=jnp.where(found, frequency / safe_speed, nan),
@@ -806,6 +852,7 @@ def _flutter_speed(
         status=status,
         growth_slope=jnp.where(found, slope, nan),
     )
+    return result, static_divergence[0]
 
 
 _flutter_speed_jit = jax.jit(_flutter_speed, static_argnames="options")

@@ -117,6 +117,9 @@ class Crossing(NamedTuple):
         uncertain_from: lowest speed at which the sweep lost a mode (p-k: an inner
             ``k`` iteration that did not converge, or two modes on one root); ``inf``
             when none, as in V-g, whose tracking always assigns every mode.
+        disputed: an independent check contradicts the answer (p-k: V-g, which has
+            the same neutral points, finds a different onset); the status is then
+            ``Status.NOT_CERTIFIED`` whatever the sweep found, unstable from rest included.
     """
 
     found: Array
@@ -133,6 +136,7 @@ class Crossing(NamedTuple):
     rest_eigenvector: Array
     finite: Array
     uncertain_from: Array = jnp.inf
+    disputed: Array = False
 
 
 def assemble_onset(
@@ -158,9 +162,10 @@ def assemble_onset(
     not follow the real root). A converged onset has no other NaN field.
 
     Where the sweep lost a mode (``crossing.uncertain_from``) below the onset
-    (below ``vmax`` if there is none), a lower crossing cannot be ruled out: the
-    status of both results is ``Status.NOT_CERTIFIED`` (the values are kept, for
-    inspection, but are not an answer).
+    (below ``vmax`` if there is none), a lower crossing cannot be ruled out, and
+    where an independent check disputes the answer (``crossing.disputed``), it is
+    not trusted: the status of both results is then ``Status.NOT_CERTIFIED`` (the
+    values are kept, for inspection, but are not an answer).
 
     An invalid lane (``valid`` False) gets ``Status.INVALID_INPUT``, ``Kind.NONE``
     and NaN in every float field, in both results and the divergence speed.
@@ -206,7 +211,7 @@ def assemble_onset(
     # Not certified where a mode was lost below the answer; unstable from rest and
     # non-finite sweeps keep their own status (the loss does not change them).
     limit = jnp.minimum(onset.speed, vmax)
-    uncertified = (c.uncertain_from <= limit) & ~c.from_rest & c.finite
+    uncertified = (((c.uncertain_from <= limit) & ~c.from_rest) | c.disputed) & c.finite
 
     def certified(result: FlutterResult) -> FlutterResult:
         status = jnp.where(uncertified, Status.NOT_CERTIFIED, result.status)

@@ -32,11 +32,26 @@ safeguarded false-position solve in ``U`` (each evaluation a converged inner
 differentiable by implicit differentiation.
 
 The p-k iteration can lose a mode: a heavily damped low-frequency branch
-becomes aperiodic, or two modes' iterations end on one root. A lower
-crossing on the lost mode cannot be ruled out, so an onset (or "no
-crossing") above the lowest speed where a mode was lost is reported as
-``Status.NOT_CERTIFIED`` (:func:`~jaxflutter.onset.assemble_onset`); V-g,
-which follows every mode at every ``k``, is the method to use there.
+becomes aperiodic, or two modes' iterations end on one root, or it follows
+a branch past a crossing that another branch makes first; and away from
+``Re p = 0`` its growth rate is only an approximation, which can call a
+near-neutral mode unstable at rest when it is not. Because the p-k and V-g
+neutral points are the same points (above), every p-k analysis runs
+:func:`~jaxflutter.vg.vg_analysis` too (V-g follows every mode at every
+``k``). Where V-g's own answer is certified:
+
+* it decides whether the section is unstable from rest;
+* a V-g crossing below p-k's lowest grid bracket seeds the p-k refinement,
+  on a bracket ``U_VG (1 -+ 1e-6)`` followed from V-g's mode (the p-k root
+  found there is p-k's answer);
+* the p-k onset is certified when it agrees with V-g's (same kind; flutter
+  speeds within :data:`AGREEMENT_TOLERANCE`), even if p-k lost a mode, and
+  is ``Status.NOT_CERTIFIED`` when it does not (values kept for inspection).
+
+Where V-g is not certified, an onset (or "no crossing") above the lowest
+speed where p-k lost a mode is ``Status.NOT_CERTIFIED``
+(:func:`~jaxflutter.onset.assemble_onset`). The check costs one V-g
+analysis per p-k analysis.
 
 Divergence (a real root through ``p = 0``, ``k -> 0``) is not followed by
 the oscillatory-mode iteration; as in V-g it is taken from
@@ -51,7 +66,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
-from .flutter import FlutterResult, normalise_mode
+from .flutter import FlutterResult, Status, normalise_mode
 from .matrices import (
     frequency_domain_aero,
     hysteretic_damping_matrix,
@@ -70,10 +85,12 @@ from .vg import (
     _permutations,
     neutral_point,
     rest_state,
+    vg_analysis,
     wake_function,
 )
 
 __all__ = [
+    "AGREEMENT_TOLERANCE",
     "PKAnalysis",
     "PKCurves",
     "PKOptions",
@@ -82,6 +99,18 @@ __all__ = [
     "pk_flutter",
     "pk_matrix",
 ]
+
+#: Relative difference of the p-k and V-g flutter speeds under which they agree
+#: (both solve the same neutral point, each to ~1e-10 relative), to which the
+#: shift ``1e-12 / |dg/dU|`` of a damping round-off is added (flat crossings).
+AGREEMENT_TOLERANCE = 1e-8
+
+#: Damping ``g`` below which the two methods' neutral points cannot be told apart.
+_DAMPING_RESOLUTION = 1e-12
+
+#: Half-width (relative) of the p-k bracket placed around a V-g crossing that p-k's
+#: own grid missed.
+_SEED_WIDTH = 1e-6
 
 #: Smallest reduced frequency used in the iteration (``Q_I / k`` grows like ``log k``).
 _K_FLOOR = 1e-6
@@ -363,12 +392,41 @@ def pk_analysis(
     curves = _sweep(section, wake, vmax, options)
     held_curves = jax.lax.stop_gradient(curves)
     held = jax.lax.stop_gradient(section)
-    found, j, mode = _lowest_crossing(held_curves, vmax)
+    found_grid, j, mode_grid = _lowest_crossing(held_curves, vmax)
     offset = _neutral_offset(held_curves)
-    u_a, u_b = held_curves.speed[j], held_curves.speed[j + 1]
-    g_a, g_b = offset[j, mode], offset[j + 1, mode]
-    k_start = held_curves.reduced_frequency[j + 1, mode]
-    reference = held_curves.eigenvector[j + 1, :, mode]
+    low, from_rest_pk, rest = rest_state(held_curves.damping[0], held_curves.speed[0])
+
+    # V-g finds the same neutral points on every mode: where its answer is certified
+    # it decides the rest state (p-k's Re p is exact only on Re p = 0), and a V-g
+    # crossing below p-k's lowest bracket seeds the p-k refinement there.
+    vg = vg_analysis(held, wake, vmax).flutter
+    trusted = (
+        (vg.status == Status.CONVERGED)
+        | (vg.status == Status.NO_CROSSING)
+        | (vg.status == Status.UNSTABLE_FROM_REST)
+    )
+    vg_rest = trusted & (vg.status == Status.UNSTABLE_FROM_REST)
+    vg_found = trusted & (vg.status == Status.CONVERGED)
+    from_rest = jnp.where(trusted, vg_rest, from_rest_pk)
+    seeded = vg_found & (~found_grid | (vg.speed < held_curves.speed[j]))
+    u_vg = jnp.where(vg_found, vg.speed, 1.0)
+    near = jnp.clip(jnp.searchsorted(held_curves.speed, u_vg), 0, held_curves.speed.shape[0] - 1)
+    mode_seed = jnp.argmax(_mac(vg.eigenvector[:, None], held_curves.eigenvector[near])[0])
+    mode = jnp.where(seeded, mode_seed, mode_grid)
+    found = found_grid | seeded
+
+    u_a = jnp.where(seeded, u_vg * (1.0 - _SEED_WIDTH), held_curves.speed[j])
+    u_b = jnp.where(seeded, u_vg * (1.0 + _SEED_WIDTH), held_curves.speed[j + 1])
+    k_start = jnp.where(
+        seeded,
+        vg.reduced_frequency * u_vg / u_b,
+        held_curves.reduced_frequency[j + 1, mode_grid],
+    )
+    reference = jnp.where(
+        seeded,
+        jnp.nan_to_num(vg.eigenvector),
+        held_curves.eigenvector[j + 1, :, mode_grid],
+    )
 
     def growth(u):
         p, vec, k, conv = _converge_k(held, u, k_start * u_b / u, reference, wake, options)
@@ -376,11 +434,24 @@ def pk_analysis(
 
     def grid_aux(i):
         return (
-            held_curves.eigenvalue[i, mode],
-            held_curves.eigenvector[i, :, mode],
-            held_curves.reduced_frequency[i, mode],
-            held_curves.converged[i, mode],
+            held_curves.eigenvalue[i, mode_grid],
+            held_curves.eigenvector[i, :, mode_grid],
+            held_curves.reduced_frequency[i, mode_grid],
+            held_curves.converged[i, mode_grid],
         )
+
+    # The seeded bracket's ends are p-k solves of their own (two fixed-cost inner
+    # iterations, computed for every lane under vmap).
+    (g_seed_a, aux_seed_a), (g_seed_b, aux_seed_b) = growth(u_a), growth(u_b)
+
+    def either(seed_value, grid_value):
+        return jax.tree_util.tree_map(lambda a, b: jnp.where(seeded, a, b), seed_value, grid_value)
+
+    g_a = jnp.where(seeded, g_seed_a, offset[j, mode_grid])
+    g_b = jnp.where(seeded, g_seed_b, offset[j + 1, mode_grid])
+    aux_a, aux_b = either(aux_seed_a, grid_aux(j)), either(aux_seed_b, grid_aux(j + 1))
+    # A seeded bracket without a rising sign change is no p-k crossing.
+    found = found & (~seeded | ((g_a <= 0) & (g_b > 0)))
 
     u_root, (p, vector, k_root, k_conv), done = _illinois(
         growth,
@@ -388,8 +459,8 @@ def pk_analysis(
         jnp.where(found, u_b, 2.0),
         jnp.where(found, g_a, -1.0),
         jnp.where(found, g_b, 1.0),
-        grid_aux(j),
-        grid_aux(j + 1),
+        aux_a,
+        aux_b,
         options.n_refine,
         options.speed_tolerance,
     )
@@ -412,7 +483,16 @@ def pk_analysis(
     speed = u_root + (omega_diff / k_diff - jax.lax.stop_gradient(omega_diff / k_diff))
     omega = jnp.imag(p) + (omega_diff - jax.lax.stop_gradient(omega_diff))
 
-    low, from_rest, rest = rest_state(held_curves.damping[0], held_curves.speed[0])
+    # Checked against V-g: agreeing with its certified answer certifies p-k's (even
+    # where p-k lost a mode); disagreeing makes it NOT_CERTIFIED.
+    pk_found = found & ~from_rest
+    # On a flat crossing a damping round-off moves the neutral point far: there the
+    # speeds need only agree to the shift a damping of _DAMPING_RESOLUTION makes.
+    flat_shift = _DAMPING_RESOLUTION / jnp.abs(jnp.where(vg_found, vg.growth_slope, 1.0))
+    close = jnp.abs(u_root - vg.speed) <= AGREEMENT_TOLERANCE * jnp.abs(vg.speed) + flat_shift
+    agree = jnp.where(
+        from_rest, vg_rest, jnp.where(vg_found | pk_found, vg_found & pk_found & close, True)
+    )
     crossing = Crossing(
         found=found,
         speed=speed,
@@ -428,10 +508,14 @@ def pk_analysis(
         rest_eigenvector=held_curves.eigenvector[0, :, rest],
         finite=jnp.all(jnp.isfinite(held_curves.eigenvalue)),
         # A mode whose k iteration failed, or that lost its root to another mode,
-        # may hide a lower crossing: the onset is only certified below that speed.
-        uncertain_from=jnp.min(
-            jnp.where(jnp.all(held_curves.converged, axis=1), jnp.inf, held_curves.speed)
+        # may hide a lower crossing: unless V-g vouches for the answer, the onset
+        # is only certified below that speed.
+        uncertain_from=jnp.where(
+            ~trusted,
+            jnp.min(jnp.where(jnp.all(held_curves.converged, axis=1), jnp.inf, held_curves.speed)),
+            jnp.inf,
         ),
+        disputed=trusted & ~agree,
     )
     flutter, result, u_div = assemble_onset(section, valid, vmax, crossing)
     flutter_mode = jnp.where(from_rest, rest, jnp.where(found, mode, -1))

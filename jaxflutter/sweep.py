@@ -20,8 +20,7 @@ import jax
 import numpy as np
 from jax.sharding import NamedSharding, PartitionSpec
 
-from .divergence import divergence_speed
-from .flutter import DEFAULT_OPTIONS, SolverOptions, flutter_speed
+from .flutter import DEFAULT_OPTIONS, SolverOptions, flutter_speed_and_divergence
 from .lags import FIT8, LagApproximation
 from .section import DOF_NAMES, Section, check_range, parse_dofs, thin_plate_section
 
@@ -63,14 +62,10 @@ class SweepResult(NamedTuple):
 
 
 def _solve_chunk(sections: Section, lags: LagApproximation, vmax, options: SolverOptions):
-    result = jax.vmap(lambda s: flutter_speed(s, lags, vmax, options))(sections)
-    return (
-        result.speed,
-        result.frequency,
-        result.kind,
-        result.status,
-        jax.vmap(divergence_speed)(sections),
+    result, divergence = jax.vmap(lambda s: flutter_speed_and_divergence(s, lags, vmax, options))(
+        sections
     )
+    return result.speed, result.frequency, result.kind, result.status, divergence
 
 
 _solve_chunk_jit = jax.jit(_solve_chunk, static_argnames="options")

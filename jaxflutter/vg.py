@@ -144,12 +144,12 @@ class VGOptions(NamedTuple):
     false-position steps to ``k_tolerance`` (relative).
     """
 
-    n_k: int = 320
+    n_k: int = 240
     rest_reduced_frequency: float = 1e4
     band_reduced_frequency: float = 1e-3
-    n_tail: int = 32
+    n_tail: int = 24
     high_speed_factor: float = 10.0
-    n_refine: int = 40
+    n_refine: int = 24
     k_tolerance: float = 1e-10
     n_candidates: int = 2
     n_tangencies: int = 2

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 from typing import NamedTuple
 
+import jax
 import numpy as np
 import pytest
 import scipy.optimize
@@ -41,6 +43,21 @@ def camber_alone_reference(kappa: float, r_delta2: float = 4.0 / 45.0):
     f, g = c.real, c.imag
     c_coef = ((g / f) ** 2 - abs(c) ** 2 / (3.0 * f) + 0.5) / r_delta2
     return k_f, c_coef, (k_f**2 + c_coef * kappa) ** -0.5
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_programs():
+    """Drop every compiled program at the end of each test module.
+
+    Each XLA CPU executable keeps a few memory mappings of JIT code alive; the
+    whole suite in one process compiles enough of them to pass Linux's default
+    ``vm.max_map_count`` (65,530), after which the next compilation crashes
+    (a segmentation fault inside ``backend_compile``, seen at ~80 % of a full
+    run). A module reuses its own compiled functions; later modules do not.
+    """
+    yield
+    jax.clear_caches()
+    gc.collect()
 
 
 @pytest.fixture

@@ -541,20 +541,16 @@ def test_flutter_speed_status_agrees_with_dense_scan(data, vmax, lags):
     _check_against_scan(jf.flutter_speed(s, lags, vmax), s, lags, vmax, scan, "flutter_speed")
 
 
-PK_LOW_SPEED = pytest.mark.xfail(
-    strict=False,
-    reason="jaxflutter/pk.py (not this module's): p-k reports UNSTABLE_FROM_REST at "
-    "U = 1e-4 where the same model is stable (e.g. a = 0, kappa = 100, wz = 10, wd = 1, "
-    "3 dof, g_s = 0, FIT8: state space and V-g agree on flutter at 0.0447560)",
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["vg", pytest.param("pk", marks=PK_LOW_SPEED)])
+@pytest.mark.parametrize("method", ["vg", "pk"])
 @SLOW
 @given(data=st.data(), vmax=st.floats(0.5, 6.0))
 def test_vg_and_pk_agree_with_dense_scan_at_zero_damping(data, vmax, method):
-    """Same lag wake (FIT8), g_s = 0: V-g, p-k and the state space describe one model."""
+    """Same lag wake (FIT8), g_s = 0: V-g, p-k and the state space describe one model.
+
+    (p-k once called a = 0, kappa = 100, wz = 10, wd = 1 unstable from rest at U = 1e-4,
+    where the dense scan and V-g find flutter at 0.0447560; see
+    ``tests/test_pk.py::test_pk_rest_state_follows_vg``.)"""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RangeWarning)
         s = _valid_section(data, damping=(0.0,))

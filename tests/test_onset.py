@@ -27,6 +27,7 @@ import pytest
 import jaxflutter as jf
 from jaxflutter.flutter import Kind, Status, flutter_speed
 from jaxflutter.lags import FIT8, lag_approximation
+from jaxflutter.onset import Crossing, assemble_onset, checked_inputs
 from jaxflutter.pk import pk_analysis, pk_curves, pk_flutter
 from jaxflutter.vg import vg_analysis, vg_curves, vg_flutter
 
@@ -248,3 +249,26 @@ def test_converged_results_have_no_nan_and_divergence_has_its_static_mode():
                 assert residual <= 1e-10 * np.linalg.norm(k) * np.linalg.norm(v)
     r = vg_flutter(CAMBER, "exact", 0.5)
     assert int(r.status) == Status.NO_CROSSING and math.isinf(float(r.speed))
+
+
+def test_a_disputed_crossing_is_not_certified():
+    """``Crossing.disputed`` (p-k contradicted by V-g) makes a found, converged crossing
+    NOT_CERTIFIED in both results, unstable-from-rest included; undisputed, the same
+    crossing is CONVERGED."""
+    s = jf.thin_plate_section(0.0, 0.2, 1.0, 0.1)
+    mode = jnp.asarray([1.0 + 0j, 0.5, 0.2])
+    base = dict(
+        found=jnp.asarray(True), speed=jnp.asarray(0.17), frequency=jnp.asarray(0.5),
+        reduced_frequency=jnp.asarray(0.5 / 0.17), eigenvector=mode,
+        converged=jnp.asarray(True), slope=jnp.asarray(1.0), rest_speed=jnp.asarray(1e-4),
+        rest_frequency=jnp.asarray(0.1), rest_reduced_frequency=jnp.asarray(1e3),
+        rest_eigenvector=mode, finite=jnp.asarray(True),
+    )  # fmt: skip
+    s, vmax, valid = checked_inputs(s, 5.0)
+    for from_rest in (False, True):
+        for disputed, expected in ((False, None), (True, Status.NOT_CERTIFIED)):
+            crossing = Crossing(from_rest=jnp.asarray(from_rest), disputed=disputed, **base)
+            flutter, onset, _ = assemble_onset(s, valid, vmax, crossing)
+            if expected is None:
+                expected = Status.UNSTABLE_FROM_REST if from_rest else Status.CONVERGED
+            assert int(flutter.status) == expected and int(onset.status) == expected

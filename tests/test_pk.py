@@ -144,3 +144,19 @@ def test_gradient_matches_central_differences():
             float(speed(s.replace(**{field: x + h}))) - float(speed(s.replace(**{field: x - h})))
         ) / (2 * h)
         assert abs(float(getattr(grad, field)) - fd) <= 1e-6 * max(abs(fd), 1e-2 * u0), field
+
+
+def test_pk_rest_state_follows_vg():
+    """a = 0, kappa = 100, wz = 10, wd = 1 (3 dof, g_s = 0, FIT8 wake): p-k's approximate
+    growth rate once called this section unstable from rest at U = 1e-4; the state space
+    (same model, no k iteration, eigenvalues of A(U)) finds flutter at U = 0.0447560. p-k,
+    whose rest state V-g now decides, must converge on the state space's onset (1e-7: the
+    state space reports max Re lambda = 1e-10, here a shift of ~1e-10 / 0.92 in U)."""
+    with pytest.warns(jf.RangeWarning):
+        s = jf.thin_plate_section(0.0, 100.0, 10.0, 1.0)
+    ss = jf.flutter_speed(s, jf.FIT8, 3.0)
+    assert int(ss.status) == Status.CONVERGED and int(ss.kind) == Kind.FLUTTER
+    pk = pk_flutter(s, jf.FIT8, 3.0)
+    assert int(pk.status) == Status.CONVERGED and int(pk.kind) == Kind.FLUTTER
+    assert float(pk.speed) == pytest.approx(float(ss.speed), rel=1e-7)
+    assert float(pk.frequency) == pytest.approx(float(ss.frequency), rel=1e-6)

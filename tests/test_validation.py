@@ -662,7 +662,6 @@ def test_random_sections_vg_and_fit_wake_against_exact(record_property):
     near = ~regular
     u_pk = np.asarray(r["pk"].speed)
     pk_ok = regular & np.isfinite(u_vg_flutter) & (np.asarray(r["pk"].status) == Status.CONVERGED)
-    pk_ok[list(_PK_WRONG)] = False  # the documented p-k failure (below)
     measured = {
         "max_rel_pk_vs_vg": float(np.max(np.abs(u_pk[pk_ok] / u_vg_flutter[pk_ok] - 1))),
         "n_regular": int(regular.sum()),
@@ -677,30 +676,16 @@ def test_random_sections_vg_and_fit_wake_against_exact(record_property):
     print(measured)
 
 
-#: Draw 29 of the random set: p-k reports CONVERGED at U = 1.1736 where the lowest flutter
-#: crossing is U = 1.0772 ([E] and V-g agree to 1e-13; k_F = 0.091, just below the divergence
-#: speed 1.0871). A confident wrong onset of the p-k solver, reported (issue 11); strict, so
-#: that the fix shows.
-_PK_WRONG = {29}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "i",
-    [
-        pytest.param(
-            i,
-            marks=pytest.mark.xfail(strict=True, reason="p-k misses the lowest crossing"),
-        )
-        if i in _PK_WRONG
-        else i
-        for i in range(_N_RANDOM)
-    ],
-)
+@pytest.mark.parametrize("i", range(_N_RANDOM))
 def test_random_sections_pk_against_exact(i, record_property):
     """p-k on each section of the random set: a CONVERGED flutter speed must be [E]'s (within
     [E]'s ``speed_tolerance``), and on regular sections p-k must converge; anything else must
-    carry a non-CONVERGED status. The p-k - V-g difference is recorded."""
+    carry a non-CONVERGED status. The p-k - V-g difference is recorded.
+
+    (Draw 29 was a confident wrong onset of p-k before it was checked against V-g: CONVERGED
+    at U = 1.1736 where [E] and V-g find flutter at 1.0772, k_F = 0.091, just below the
+    divergence speed 1.0871; p-k's grid followed another branch past it.)"""
     r = random_set()
     x, status = r["ref"][i], int(r["pk"].status[i])
     u_pk, u_vg = float(r["pk"].speed[i]), float(r["vg"].flutter.speed[i])

@@ -199,19 +199,26 @@ def test_near_neutral_low_speed_branch_is_an_onset_not_unstable_from_rest():
 
 
 def test_structural_damping_shifts_region_c_flutter():
-    """g_s = 0.5 % is part of the structure (G_h): the mode flutters where its own g rises
-    through 0, i.e. where the total damping g_total = g_s + g (1 + ...) reaches g_s; so
-    the damped flutter speed is above the undamped one (region C: 0.4648 -> 0.6709) and
-    its g = 0 point is where the undamped sweep needs g_total ~ 0.5 %."""
+    """g_s = 0.5 % is part of the structure (G_h = g_s K for equal damping): the mode
+    flutters where its own g rises through 0, so the damped flutter speed is above the
+    undamped one (region C: 0.4648 -> 0.6709). Exactly (algebra of the V-g equation): at
+    the damped neutral point (k_1, omega_1) the undamped matrix K^-1 (M + Q/k^2) has the
+    eigenvalue (1 + i g_s) / omega_1^2, i.e. the undamped branch needs g = g_s there."""
     undamped = solved("3-dof")["vg"]
-    _, damped = _damped_batch()
+    sections, damped = _damped_batch()
     u0, u1 = float(undamped.flutter.speed[2]), float(damped.flutter.speed[2])
     assert u1 > u0
-    # The undamped camber branch at the damped flutter speed needs about g_s.
-    speed = np.asarray(undamped.curves.speed[2, :, 2])
-    g = np.asarray(undamped.curves.damping[2, :, 2])
-    j = np.nanargmin(abs(speed - u1))
-    assert g[j] == pytest.approx(0.005, abs=5e-4)
+    k1, omega1 = float(damped.flutter.reduced_frequency[2]), float(damped.flutter.frequency[2])
+    lam = np.linalg.eigvals(
+        np.asarray(
+            vg_matrix(
+                sections[2].replace(damping_plunge=0.0, damping_pitch=0.0, damping_camber=0.0), k1
+            )
+        )
+    )
+    target = (1.0 + 0.005j) / omega1**2
+    nearest = lam[np.argmin(abs(lam - target))]
+    assert abs(nearest - target) <= 1e-9 * abs(target)
 
 
 def test_batched_equals_single_and_gradient_matches_differences():
