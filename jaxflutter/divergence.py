@@ -31,17 +31,26 @@ def divergence_speeds(section: Section) -> Array:
     return jnp.where(valid, sort_few(jnp.where(ok, 1.0 / jnp.sqrt(safe), jnp.inf)), jnp.nan)
 
 
-def sort_few(values: Array) -> Array:
-    """``jnp.sort`` of a short 1-D array by ranking (``O(n^2)`` comparisons, one scatter).
+def ranks(values: Array) -> Array:
+    """Position of each entry of a short 1-D array in its ascending order (ties by index).
 
-    For the handful of divergence speeds: a general sort under ``vmap`` costs
-    more on CPU than the eigenproblem that produced them. Ties keep their order.
+    ``O(n^2)`` comparisons: for a handful of values, cheaper under ``vmap`` on CPU
+    than a general sort.
     """
     index = jnp.arange(values.shape[0])
     before = (values[None, :] < values[:, None]) | (
         (values[None, :] == values[:, None]) & (index[None, :] < index[:, None])
     )
-    return jnp.zeros_like(values).at[jnp.sum(before, axis=1)].set(values)
+    return jnp.sum(before, axis=1)
+
+
+def sort_few(values: Array) -> Array:
+    """``jnp.sort`` of a short 1-D array by :func:`ranks` and one scatter.
+
+    For the handful of divergence speeds: a general sort under ``vmap`` costs
+    more on CPU than the eigenproblem that produced them. Ties keep their order.
+    """
+    return jnp.zeros_like(values).at[ranks(values)].set(values)
 
 
 def divergence_speed(section: Section) -> Array:

@@ -42,7 +42,7 @@ from .characteristic import (
     hurwitz_screen,
     routh_stable,
 )
-from .divergence import divergence_speeds
+from .divergence import divergence_speeds, ranks
 from .lags import LagApproximation
 from .matrices import uncoupled_frequencies
 from .section import Section, check_range, valid_mask
@@ -430,14 +430,8 @@ def _merge_sorted(ascending: Array, extra: Array) -> Array:
     general sort under ``vmap`` costs several times the Routh screening itself.
     """
     n, m = ascending.shape[0], extra.shape[0]
-    index = jnp.arange(m)
-    # Rank of each extra among the extras (ties by position), then among all.
-    rank = jnp.sum(
-        (extra[None, :] < extra[:, None])
-        | ((extra[None, :] == extra[:, None]) & (index[None, :] < index[:, None])),
-        axis=1,
-    )
-    extra_position = rank + jnp.sum(ascending[None, :] <= extra[:, None], axis=1)
+    # Rank of each extra among the extras, then among all.
+    extra_position = ranks(extra) + jnp.sum(ascending[None, :] <= extra[:, None], axis=1)
     base_position = jnp.arange(n) + jnp.sum(extra[None, :] < ascending[:, None], axis=1)
     out = jnp.zeros(n + m, dtype=ascending.dtype)
     return out.at[base_position].set(ascending).at[extra_position].set(extra)

@@ -24,6 +24,7 @@ __all__ = [
     "ROUND_OFF_DAMPING",
     "Crossing",
     "assemble_onset",
+    "check_concrete_inputs",
     "checked_inputs",
     "divergence_mode",
 ]
@@ -42,6 +43,13 @@ def _stand_in(dofs: tuple[str, ...]) -> Section:
     return Section(a=0.0, kappa=0.2, dofs=dofs)
 
 
+def check_concrete_inputs(section: Section, vmax: ArrayLike) -> None:
+    """``ValueError`` naming the parameter for a concrete ``vmax`` that is not finite and
+    ``> 0``, or a concrete section out of range; traced values pass through."""
+    check_range("vmax", vmax, 0.0)
+    section.validate()
+
+
 def checked_inputs(section: Section, vmax: ArrayLike) -> tuple[Section, Array, Array]:
     """``(section, vmax, valid)`` ready for a V-g or p-k solve.
 
@@ -56,8 +64,7 @@ def checked_inputs(section: Section, vmax: ArrayLike) -> tuple[Section, Array, A
     says nothing plausible. Lanes of a ``vmap`` never mix, so an invalid lane
     cannot change the others.
     """
-    check_range("vmax", vmax, 0.0)
-    section.validate()
+    check_concrete_inputs(section, vmax)
     vmax = jnp.asarray(vmax, dtype=float)
     valid = valid_mask(section) & jnp.isfinite(vmax) & (vmax > 0.0)
     stand_in = _stand_in(section.dofs)

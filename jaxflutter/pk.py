@@ -74,8 +74,14 @@ from .matrices import (
     stiffness_matrix,
     uncoupled_frequencies,
 )
-from .onset import ROUND_OFF_DAMPING, Crossing, assemble_onset, checked_inputs
-from .section import Section, check_range
+from .onset import (
+    ROUND_OFF_DAMPING,
+    Crossing,
+    assemble_onset,
+    check_concrete_inputs,
+    checked_inputs,
+)
+from .section import Section
 from .vg import (
     Wake,
     _best_assignment,
@@ -276,8 +282,7 @@ def pk_curves(
             concrete section out of range (traced inputs are not checked here;
             :func:`pk_analysis` gives an invalid lane ``Status.INVALID_INPUT``).
     """
-    check_range("vmax", vmax, 0.0)
-    section.validate()
+    check_concrete_inputs(section, vmax)
     return _sweep(section, wake, vmax, options, speeds)
 
 
@@ -405,8 +410,8 @@ def pk_analysis(
         | (vg.status == Status.NO_CROSSING)
         | (vg.status == Status.UNSTABLE_FROM_REST)
     )
-    vg_rest = trusted & (vg.status == Status.UNSTABLE_FROM_REST)
-    vg_found = trusted & (vg.status == Status.CONVERGED)
+    vg_rest = vg.status == Status.UNSTABLE_FROM_REST
+    vg_found = vg.status == Status.CONVERGED
     from_rest = jnp.where(trusted, vg_rest, from_rest_pk)
     seeded = vg_found & (~found_grid | (vg.speed < held_curves.speed[j]))
     u_vg = jnp.where(vg_found, vg.speed, 1.0)

@@ -90,8 +90,14 @@ from .matrices import (
     stiffness_matrix,
     uncoupled_frequencies,
 )
-from .onset import ROUND_OFF_DAMPING, Crossing, assemble_onset, checked_inputs
-from .section import Section, check_range
+from .onset import (
+    ROUND_OFF_DAMPING,
+    Crossing,
+    assemble_onset,
+    check_concrete_inputs,
+    checked_inputs,
+)
+from .section import Section
 from .statespace import left_eigenvectors
 from .theodorsen import theodorsen
 
@@ -327,8 +333,7 @@ def vg_curves(
             concrete section out of range (traced inputs are not checked here;
             :func:`vg_analysis` gives an invalid lane ``Status.INVALID_INPUT``).
     """
-    check_range("vmax", vmax, 0.0)
-    section.validate()
+    check_concrete_inputs(section, vmax)
     return _sweep(section, wake, vmax, options, reduced_frequencies)
 
 

@@ -62,19 +62,15 @@ def _release_compiled_programs_per_test():
     jax.clear_caches()
 
 
-#: The frequency-domain solvers compiled once per wake and dofs (the fuzzed sections are
-#: valid, so the concrete checks of the eager wrappers have nothing to catch here; the
-#: entry-point checks are fuzzed in ``test_solver_entry_points_check_vmax_and_sections``).
+#: ``solve(section, vmax)`` by ``(method, wake)``: the frequency-domain solvers compiled
+#: once per wake and dofs (the fuzzed sections are valid, so the concrete checks of the
+#: eager wrappers have nothing to catch here; the entry-point checks are fuzzed in
+#: ``test_solver_entry_points_check_vmax_and_sections``).
 _SOLVERS = {
     (method, name): jax.jit(lambda s, vmax, solve=solve, wake=wake: solve(s, wake, vmax))
     for method, solve in (("vg", jf.vg_flutter), ("pk", jf.pk_flutter))
     for name, wake in (("exact", "exact"), ("fit8", jf.FIT8))
 }
-
-
-def _solver(method: str, wake: str):
-    """``solve(section, vmax)`` for ``method`` ("vg"/"pk") and ``wake`` ("exact"/"fit8")."""
-    return _SOLVERS[(method, wake)]
 
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -586,7 +582,7 @@ def test_vg_and_pk_agree_with_dense_scan_at_zero_damping(data, vmax, method):
         s = _valid_section(data, damping=(0.0,))
     scan = dense_scan(s, jf.FIT8, vmax)
     assume(not scan.ambiguous)
-    _check_against_scan(_solver(method, "fit8")(s, vmax), s, jf.FIT8, vmax, scan, method)
+    _check_against_scan(_SOLVERS[(method, "fit8")](s, vmax), s, jf.FIT8, vmax, scan, method)
 
 
 @pytest.mark.slow
@@ -597,7 +593,7 @@ def test_vg_and_pk_exact_wake_never_nan_when_converged(data, vmax, method):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RangeWarning)
         s = _valid_section(data)
-    r = _solver(method, "exact")(s, vmax)
+    r = _SOLVERS[(method, "exact")](s, vmax)
     status, speed = int(r.status), float(r.speed)
     assert status in set(Status) and status not in (Status.INVALID_INPUT, Status.NON_FINITE)
     if status == Status.CONVERGED:
