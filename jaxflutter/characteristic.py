@@ -13,6 +13,7 @@ vectorise on any device.
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float
@@ -236,10 +237,6 @@ def hurwitz_determinant(
     return out
 
 
-#: Relative speed step of the one-sided difference that gives the sign of ``h'(U)``.
-SLOPE_STEP = 1e-7
-
-
 def _log_margin(column: list[Array], speed: Array, exponent: int) -> Array:
     """``sum log |r_k| (k = 1 .. m-1) + exponent log U``, one logarithm per four entries."""
     m = len(column) - 1
@@ -271,22 +268,27 @@ def hurwitz_screen(
     for.
 
     Returns ``(stable, h)`` of the shape of ``speed``, and with ``slope=True``
-    also ``dh/dU`` (a one-sided difference over a relative step of ``1e-7``:
-    a second Routh array).
+    also ``dh/dU``, exact, by forward-mode differentiation through the Routh
+    array (the tangents ride in the same fused kernels as the values: cheaper
+    than a second array for a difference quotient, and exact where one would
+    lose digits to cancellation).
     """
-    speed = jnp.asarray(speed)
-    column = _routh_column(_shifted(chi, speed, tol))
-    m = len(column) - 1
-    stable = column[1] > 0
-    for entry in column[2:]:
-        stable = stable & (entry > 0)
+    speed = jnp.asarray(speed, dtype=float)
+    m = chi.shape[0] - 1
     exponent = m * (m - 1) // 2 - n_lag * (n_lag - 1) // 2
-    margin = _log_margin(column, speed, exponent)
+
+    def screen(u: Array) -> tuple[Array, Array]:
+        column = _routh_column(_shifted(chi, u, tol))
+        stable = column[1] > 0
+        for entry in column[2:]:
+            stable = stable & (entry > 0)
+        return _log_margin(column, u, exponent), stable
+
     if not slope:
+        margin, stable = screen(speed)
         return stable, margin
-    ahead_speed = speed * (1.0 + SLOPE_STEP)
-    ahead = _log_margin(_routh_column(_shifted(chi, ahead_speed, tol)), ahead_speed, exponent)
-    return stable, margin, (ahead - margin) / (speed * SLOPE_STEP)
+    margin, d_margin, stable = jax.jvp(screen, (speed,), (jnp.ones_like(speed),), has_aux=True)
+    return stable, margin, d_margin
 
 
 def crossing_eigenvalue_estimate(
@@ -303,7 +305,7 @@ def crossing_eigenvalue_estimate(
     Routh array's auxiliary polynomial would give the pair directly, but slow
     lag roots near the origin make its last rows round-off.) Returns
     ``tol + i U y`` for one speed (a scalar), accurate to first order in the
-    distance from the crossing: the shift for an inverse iteration.
+    distance from the crossing: the start of the confirmation.
     """
     c = jnp.stack(_shifted(chi, speed, tol))
     m = c.shape[0] - 1
@@ -314,9 +316,11 @@ def crossing_eigenvalue_estimate(
     sigma = jnp.concatenate(
         [jnp.zeros(1, complex), 1j * jnp.sqrt(jnp.where(real_positive, jnp.real(z), 0.0))]
     )
-    powers = sigma[:, None] ** np.arange(m + 1)
-    p = powers @ c.astype(complex)
-    dp = powers[:, :-1] @ (c[1:] * np.arange(1, m + 1)).astype(complex)
+    # Horner's rule for p and p' (complex powers cost logarithms and exponentials).
+    p, dp = c[m] * jnp.ones_like(sigma), jnp.zeros_like(sigma)
+    for k in range(m - 1, -1, -1):
+        dp = dp * sigma + p
+        p = p * sigma + c[k]
     distance = jnp.abs(p / jnp.where(dp != 0, dp, 1.0))
     distance = jnp.where(jnp.concatenate([jnp.ones(1, bool), real_positive]), distance, jnp.inf)
     return tol + jnp.asarray(speed) * sigma[jnp.argmin(distance)]

@@ -123,8 +123,11 @@ class SolverOptions(NamedTuple):
         n_polish: bisections of the grid bracket on the Routh test (``"polynomial"``):
             to ``4e-9`` relative, inside the confirmation's ``1e-7``.
         confirm: how the ``"polynomial"`` bracketing gets the critical eigenvalue at
-            the root: ``"inverse"`` (default: inverse iteration shifted by the
-            Routh array's estimate, no eig) or ``"eig"`` (one eigen-decomposition).
+            the root: ``"reduced"`` (default: null vectors of the ``n_dof x n_dof``
+            flutter matrix at the Routh array's estimate, two rounds, and the
+            Rayleigh quotient of the state matrix; no eig, no LAPACK call for up
+            to three dofs), ``"inverse"`` (inverse iteration on the full state
+            matrix, one complex LU) or ``"eig"`` (one eigen-decomposition).
         n_low: geometric speeds ``(vmax / n_grid) 4^-j``, ``j = 1 .. n_low``, below
             the uniform grid (``"polynomial"``), so an onset far below ``vmax``
             (down to ``1e-10 vmax``) is bracketed to within a factor 4.
@@ -142,7 +145,7 @@ class SolverOptions(NamedTuple):
     frequency_tolerance: float = 1e-7
     bracket: str = "polynomial"
     n_polish: int = 28
-    confirm: str = "inverse"
+    confirm: str = "reduced"
     n_low: int = 12
     n_dips: int = 2
     n_dip_steps: int = 20
@@ -388,6 +391,111 @@ def _inverse_iteration_confirm(
     return value, d_lambda, left, right
 
 
+def _null_vectors(matrix: Array) -> tuple[Array, Array]:
+    """Right and left null vectors ``(v, u)`` of an ``n x n`` matrix of rank ``n - 1``.
+
+    For ``n <= 3`` they are the largest column and row of the adjugate (cross
+    products of rows and of columns): elementwise arithmetic, exact at a
+    singular matrix, and no LAPACK call (which under ``vmap`` costs more than
+    the rest of the confirmation). Larger ``n``: two steps of inverse
+    iteration with one LU, nudged off exact singularity.
+    """
+    n = matrix.shape[0]
+    if n == 1:
+        one = jnp.ones(1, matrix.dtype)
+        return one, one
+
+    def largest(candidates: Array) -> Array:
+        return candidates[jnp.argmax(jnp.sum(jnp.abs(candidates) ** 2, axis=1))]
+
+    if n == 2:
+        (a, b), (c, d) = matrix[0], matrix[1]
+        right = largest(jnp.stack([jnp.stack([-b, a]), jnp.stack([-d, c])]))
+        left = largest(jnp.stack([jnp.stack([-c, a]), jnp.stack([-d, b])]))
+        return right, left
+    if n == 3:
+        pairs = ((1, 2), (2, 0), (0, 1))
+        right = largest(jnp.stack([jnp.cross(matrix[i], matrix[j]) for i, j in pairs]))
+        left = largest(jnp.stack([jnp.cross(matrix[:, i], matrix[:, j]) for i, j in pairs]))
+        return right, left
+    scale = jnp.max(jnp.abs(matrix))
+    factors = jax.scipy.linalg.lu_factor(matrix + 1e-14 * scale * jnp.eye(n, dtype=matrix.dtype))
+    right = left = jnp.ones(n, matrix.dtype)
+    for _ in range(2):
+        right = jax.scipy.linalg.lu_solve(factors, right)
+        right = right / jnp.linalg.norm(right)
+        left = _serialised(left, right)
+        left = jax.scipy.linalg.lu_solve(factors, left, trans=1)
+        left = left / jnp.linalg.norm(left)
+        right = _serialised(right, left)
+    return right, left
+
+
+def _reduced_confirm(
+    coefficients: StateMatrixCoefficients, chi: Array, n_dof: int, speed: Array, tol: float
+) -> tuple[Array, Array, Array, Array]:
+    """As :func:`_eigen_confirm` at a speed next to a crossing, from the ``n_dof x n_dof`` problem.
+
+    With ``X = [q, v, x]`` and ``A = [[0, I, 0], [A_vq, A_vv, A_vx], [A_xq,
+    A_xv, diag(a)]]`` (the lag states are driven by the motion and decay
+    independently), ``A X = lambda X`` reduces to ``F(lambda) q = 0`` with
+
+        F(lambda) = A_vq + lambda A_vv + A_vx diag(1 / (lambda - a)) (A_xq + lambda A_xv)
+                    - lambda^2 I,
+
+    ``v = lambda q``, ``x = diag(1 / (lambda - a)) (A_xq + lambda A_xv) q``, and
+    the left eigenvector likewise from ``u_v^T F(lambda) = 0``. Starting from
+    the Routh array's estimate of the eigenvalue on the line ``Re lambda =
+    tol`` (:func:`~jaxflutter.characteristic.crossing_eigenvalue_estimate`),
+    two rounds of null vectors of ``F`` and the two-sided Rayleigh quotient
+    ``u^T A(U) v / u^T v`` of the full state matrix give the eigenvalue (each
+    round squares the error), and ``u^T A'(U) v`` its speed derivative. The
+    quotient is formed with ``A(U)`` itself, so the Newton check that follows
+    tests the polynomial's bracket against the state matrix.
+    """
+    n = n_dof
+
+    def refine(_, state):
+        matrix, value, _, _ = state
+        a_vq, a_vv = matrix[n : 2 * n, :n], matrix[n : 2 * n, n : 2 * n]
+        a_vx, a_xq, a_xv = (
+            matrix[n : 2 * n, 2 * n :],
+            matrix[2 * n :, :n],
+            matrix[2 * n :, n : 2 * n],
+        )
+        resolvent = 1.0 / (value - jnp.diagonal(matrix[2 * n :, 2 * n :]))
+        lag_drive = resolvent[:, None] * (a_xq + value * a_xv)
+        flutter_matrix = (
+            a_vq
+            + value * a_vv
+            + jnp.sum(a_vx[:, :, None] * lag_drive[None, :, :], axis=1)
+            - value**2 * jnp.eye(n)
+        )
+        q, u_v = _null_vectors(flutter_matrix)
+        right = jnp.concatenate([q, value * q, _times(lag_drive, q)])
+        u_x = _times(a_vx.T, u_v) * resolvent
+        left = jnp.concatenate([value * u_v - _times(a_vv.T, u_v) - _times(a_xv.T, u_x), u_v, u_x])
+        right = right / jnp.sqrt(jnp.sum(jnp.abs(right) ** 2))
+        left = left / jnp.sum(left * right)
+        return matrix, jnp.sum(left * _times(matrix, right)), left, right
+
+    # A loop, not two unrolled rounds: its carry is materialised, where XLA would
+    # otherwise fuse (recompute) the speed and the state matrix, down to the
+    # section's fields and validity checks, into every entry of F and its adjugate.
+    matrix = coefficients.at(speed)
+    estimate = crossing_eigenvalue_estimate(chi, speed, tol)
+    vector = jnp.zeros(matrix.shape[0], complex)
+    _, value, left, right = jax.lax.fori_loop(0, 2, refine, (matrix, estimate, vector, vector))
+    d_lambda = jnp.sum(left * _times(coefficients.derivative(speed), right))
+    return value, d_lambda, left, right
+
+
+def _times(matrix: Array, vector: Array) -> Array:
+    """``matrix @ vector`` as a broadcast product and sum: XLA fuses it, while a batched
+    small ``dot`` under ``vmap`` is a call per matrix on the CPU."""
+    return jnp.sum(matrix * vector[None, :], axis=-1)
+
+
 #: Largest Newton correction (relative) at which the eig confirmation accepts
 #: the Routh bracket; one Newton step from there leaves an error ~1e-16.
 _CONFIRM_TOLERANCE = 1e-7
@@ -579,7 +687,7 @@ def _polynomial_bracket_and_refine(
        unstable, the lower end is 1/64 of it, or 1/4096; if both are unstable
        the onset is not bracketed and the section is unstable from rest;
     2. ``n_polish`` bisections of that bracket on the Routh test;
-    3. inverse iteration at the unstable end confirms it: the Newton
+    3. the confirmation (``options.confirm``) at the unstable end: the Newton
        correction ``-g / g'`` must be below ``1e-7`` (relative), and the step
        is taken; a real critical root next to a static divergence speed is
        snapped to it (``g`` is flat there: a slow lag root crowds the origin).
@@ -612,7 +720,9 @@ def _polynomial_bracket_and_refine(
     lo, hi = jax.lax.fori_loop(0, options.n_polish, bisect, (grid_lo, grid_hi))
     active = found & ~unbracketed
     x = jnp.where(active, hi, jnp.where(unbracketed, grid_lo, vmax))
-    if options.confirm == "inverse":
+    if options.confirm == "reduced":
+        value, d_lambda, left, right = _reduced_confirm(coefficients, chi, n_dof, x, tol)
+    elif options.confirm == "inverse":
         value, d_lambda, left, right = _inverse_iteration_confirm(coefficients, chi, x, tol)
     else:
         value, d_lambda, left, right = _eigen_confirm(coefficients, _serialised(x, chi))
@@ -685,8 +795,8 @@ def _onset(
     """``(speed, status, held)``; ``held`` is the eigen-data of the polynomial path (or None)."""
     if options.bracket not in ("polynomial", "eig"):
         raise ValueError(f"bracket must be 'polynomial' or 'eig', got {options.bracket!r}")
-    if options.confirm not in ("inverse", "eig"):
-        raise ValueError(f"confirm must be 'inverse' or 'eig', got {options.confirm!r}")
+    if options.confirm not in ("reduced", "inverse", "eig"):
+        raise ValueError(f"confirm must be 'reduced', 'inverse' or 'eig', got {options.confirm!r}")
     if options.n_dips < 1:
         raise ValueError(f"n_dips must be >= 1, got {options.n_dips}")
     vmax_given = vmax = jnp.asarray(vmax, dtype=float)

@@ -132,11 +132,19 @@ def sweep(
     points = thin_plate_section(*flat, dofs=dofs, structural_damping=structural_damping).broadcast()
     points = jax.tree_util.tree_map(np.asarray, points)
     devices = jax.devices()
+    if devices[0].platform == "cpu":
+        # Host "devices" share one intra-op thread pool, so sharding gains no
+        # compute; and two of them calling jaxlib's batched LAPACK kernels at
+        # once deadlock in that pool (seen: XLA_FLAGS=...device_count=2 and a
+        # chunk of 512 points hang for ever).
+        devices = devices[:1]
     n_dev = len(devices)
     chunk = -(-min(chunk_size, total) // n_dev) * n_dev
     # Auto axis: XLA propagates the batch sharding through the elementwise solve
     # (explicit sharding-in-types would demand annotations on every gather).
-    mesh = jax.make_mesh((n_dev,), ("points",), axis_types=(jax.sharding.AxisType.Auto,))
+    mesh = jax.make_mesh(
+        (n_dev,), ("points",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices
+    )
     sharding = NamedSharding(mesh, PartitionSpec("points"))
     outputs: list[list[np.ndarray]] = [[] for _ in range(5)]
     report = _progress_bar if progress is True else (progress or None)

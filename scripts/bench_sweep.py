@@ -3,10 +3,12 @@
 Prints, from one run: jaxflutter's wall time after compilation, its compilation
 time and peak memory; the reference's time per point on a random subset of the
 same points (batched numpy.linalg.eigvals over a speed grid, then
-scipy.optimize.brentq per point); the per-point speed-up; kind agreement and
-the largest relative speed difference where both find the same crossing.
+scipy.optimize.brentq per point); the per-point speed-up, as the median over
+paired rounds (each round times the sweep, then a share of the reference
+points); kind agreement and the largest relative speed difference where both
+find the same crossing.
 
-Usage: python scripts/bench_sweep.py [n_per_axis] [n_reference]
+Usage: python scripts/bench_sweep.py [n_per_axis] [n_reference] [rounds]
 """
 
 from __future__ import annotations
@@ -43,29 +45,15 @@ def reference_onset(coefficients, vmax=5.0, n_speeds=100, tol=1e-10):
     return root, 2 if abs(critical.imag) <= 1e-7 else 1
 
 
-def main(n: int = 200, n_reference: int = 500) -> None:
+def main(n: int = 200, n_reference: int = 500, rounds: int = 5) -> None:
     wd = np.linspace(0.02, 3.0, n)
     wz = np.linspace(0.02, 3.0, n)
     t0 = time.perf_counter()
     sweep(wz=wz[:2], wd=wd[:2], chunk_size=2048)  # compile (chunk shape is fixed)
     compile_time = time.perf_counter() - t0
-    times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        result = sweep(wz=wz, wd=wd, chunk_size=2048)
-        times.append(time.perf_counter() - t0)
-    jax_time = float(np.median(times))
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"Fig. 13, {n} x {n} = {n * n} points, 3 dof, a = 0, kappa = 0.2, fit wake:")
-    print(
-        f"  jaxflutter: {jax_time:.2f} s wall (median of 3, after compilation), "
-        f"{jax_time / n / n * 1e6:.1f} us per point; compilation {compile_time:.1f} s; "
-        f"peak memory {peak_mb:.0f} MB"
-    )
 
     rng = np.random.default_rng(0)
     picks = rng.choice(n * n, size=min(n_reference, n * n), replace=False)
-    same_kind, rel = 0, []
     t0 = time.perf_counter()
     references = []
     for flat in picks:
@@ -73,21 +61,45 @@ def main(n: int = 200, n_reference: int = 500) -> None:
         section = jf.thin_plate_section(0.0, 0.2, wz[iz], wd[i_d])
         references.append((iz, i_d, jf.state_matrix_coefficients(section, jf.FIT8)))
     build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    answers = [(iz, i_d, reference_onset(c)) for iz, i_d, c in references]
-    ref_time = (time.perf_counter() - t0) / len(picks)
+
+    # Paired rounds: each times the whole sweep and then its share of the reference
+    # points, so that the machine's drift (these machines are shared) falls on both
+    # sides of each round's ratio.
+    times, ref_times, answers = [], [], []
+    for share in np.array_split(np.arange(len(references)), rounds):
+        t0 = time.perf_counter()
+        result = sweep(wz=wz, wd=wd, chunk_size=2048)
+        times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        answers += [
+            (references[j][0], references[j][1], reference_onset(references[j][2])) for j in share
+        ]
+        ref_times.append((time.perf_counter() - t0) / len(share))
+    jax_time = float(np.median(times))
+    ref_time = float(np.median(ref_times))
+    ratios = [r / (t / n / n) for r, t in zip(ref_times, times, strict=True)]
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"Fig. 13, {n} x {n} = {n * n} points, 3 dof, a = 0, kappa = 0.2, fit wake:")
+    print(
+        f"  jaxflutter: {jax_time:.2f} s wall (median of {rounds}, after compilation), "
+        f"{jax_time / n / n * 1e6:.1f} us per point; compilation {compile_time:.1f} s; "
+        f"peak memory {peak_mb:.0f} MB"
+    )
+    same_kind, rel = 0, []
     for iz, i_d, (speed, kind) in answers:
         ours_kind = int(result.kind[iz, i_d])
         if ours_kind == kind:
             same_kind += 1
             if np.isfinite(speed):
                 rel.append(abs(result.speed[iz, i_d] / speed - 1))
-    ours_per_point = jax_time / n / n
     print(
         f"  NumPy/SciPy reference on {len(picks)} random points: {ref_time * 1e3:.2f} ms per "
-        f"point (matrices built separately in {build:.1f} s)"
+        f"point (median of {rounds}; matrices built separately in {build:.1f} s)"
     )
-    print(f"  speed-up per point: {ref_time / ours_per_point:.0f}x")
+    print(
+        f"  speed-up per point: {np.median(ratios):.0f}x (median of {rounds} paired rounds; "
+        f"range {min(ratios):.0f} to {max(ratios):.0f})"
+    )
     print(
         f"  same kind on {same_kind}/{len(picks)} = {same_kind / len(picks):.1%}; "
         f"largest relative speed difference where both agree: {max(rel):.2e}"
@@ -95,4 +107,4 @@ def main(n: int = 200, n_reference: int = 500) -> None:
 
 
 if __name__ == "__main__":
-    main(*(int(x) for x in sys.argv[1:3]))
+    main(*(int(x) for x in sys.argv[1:4]))

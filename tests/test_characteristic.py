@@ -10,7 +10,6 @@ import pytest
 
 import jaxflutter as jf
 from jaxflutter.characteristic import (
-    SLOPE_STEP,
     characteristic_polynomial,
     coefficients_at,
     hurwitz_determinant,
@@ -107,10 +106,11 @@ def test_hurwitz_determinant_is_orlandos_product_of_root_sums(dofs, wake):
             assert abs(expected.imag) <= 1e-9 * abs(expected)
 
 
-def test_hurwitz_margin_slope_sign_matches_numpy_pair_sums():
-    """The sign of h'(U) that hurwitz_screen reports equals that of d/dU of
-    log |prod (lambda_i + lambda_j)| over all pairs but lag-lag ones, from NumPy's
-    eigenvalues by central differences; on the hump section of issue 11."""
+def test_hurwitz_margin_slope_matches_numpy_pair_sums():
+    """h'(U) that hurwitz_screen reports equals d/dU of Orlando's
+    log |prod_{i<j} (lambda_i + lambda_j)| - (n_lag (n_lag - 1) / 2) log U, the margin
+    written in NumPy's eigenvalues (all pairs; h's definition), by central
+    differences; on the hump section of issue 11."""
     lags = jf.FIT8
     section = jf.thin_plate_section(-0.4748, 0.2694, 1.9272, 0.955, structural_damping=0.005)
     coefficients = state_matrix_coefficients(section, lags)
@@ -119,19 +119,14 @@ def test_hurwitz_margin_slope_sign_matches_numpy_pair_sums():
 
     def log_margin(u):
         lam = np.linalg.eigvals(np.asarray(coefficients.at(u)))
-        order = np.argsort(np.abs(lam))  # the lag roots (~ -b_j U) are the n_lag smallest here
-        total = 0.0
-        for i in range(lam.size):
-            for j in range(i + 1, lam.size):
-                if i in order[:n_lag] and j in order[:n_lag]:
-                    continue
-                total += np.log(abs(lam[i] + lam[j]))
-        return total
+        pairs = lam[:, None] + lam[None, :]
+        total = np.sum(np.log(np.abs(pairs[np.triu_indices(lam.size, 1)])))
+        return total - n_lag * (n_lag - 1) / 2 * np.log(u)
 
     speeds = np.array([0.3, 0.38, 0.405, 0.5, 0.55, 0.62, 0.66])
     _, _, slope = hurwitz_screen(chi, jnp.asarray(speeds), 0.0, n_lag, slope=True)
-    rising = np.asarray(slope) > 0
     step = 1e-5
-    numpy_slope = [(log_margin(u * (1 + step)) - log_margin(u * (1 - step))) for u in speeds]
-    np.testing.assert_array_equal(np.asarray(rising), np.array(numpy_slope) > 0)
-    assert SLOPE_STEP < step
+    numpy_slope = [
+        (log_margin(u * (1 + step)) - log_margin(u * (1 - step))) / (2 * step * u) for u in speeds
+    ]
+    np.testing.assert_allclose(np.asarray(slope), numpy_slope, rtol=1e-6)

@@ -210,3 +210,64 @@ def test_routh_bracketing_equals_eig_bracketing(lags):
         winner = routh if routh_ok[i] else eig
         expected = reference_onset(section, lags, 5.0)
         assert float(winner.speed[i]) == pytest.approx(expected, rel=1e-8)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+def test_null_vectors_match_scipy_null_space(n):
+    """The adjugate (n <= 3) and inverse-iteration (n > 3) null vectors of a complex matrix
+    of rank n - 1 span SciPy's null_space of it and of its transpose."""
+    import scipy.linalg
+
+    from jaxflutter.flutter import _null_vectors
+
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        u, _, vh = np.linalg.svd(rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n)))
+        singular = np.concatenate([rng.uniform(0.5, 2.0, n - 1), [0.0]])
+        matrix = (u * singular) @ vh
+        right, left = (np.asarray(v) for v in _null_vectors(jnp.asarray(matrix)))
+        for ours, reference in (
+            (right, scipy.linalg.null_space(matrix, rcond=1e-10)[:, 0]),
+            (left, scipy.linalg.null_space(matrix.T, rcond=1e-10)[:, 0]),
+        ):
+            ours = ours / np.linalg.norm(ours)
+            # Parallel complex unit vectors: |<reference, ours>| = 1.
+            assert abs(np.vdot(reference, ours)) == pytest.approx(1.0, abs=1e-10)
+
+
+@pytest.mark.parametrize("dofs", [("plunge", "pitch", "camber"), ("plunge", "pitch"), ("pitch",)])
+@pytest.mark.parametrize("lags", [jf.JONES, FIT8, QUASI_STEADY], ids=["jones", "fit", "qs"])
+def test_reduced_confirmation_equals_eig_confirmation(dofs, lags):
+    """Consistency check (two code paths): the default confirmation through the n_dof x n_dof
+    flutter matrix and the one through the state matrix's eig give the same status, kind,
+    speed, frequency, mode and growth slope on random sections."""
+    rng = np.random.default_rng(3)
+    n = 200
+    batch = jf.thin_plate_section(
+        rng.uniform(-0.4, 0.4, n),
+        rng.uniform(0.02, 0.5, n),
+        rng.uniform(0.02, 3.0, n),
+        rng.uniform(0.02, 3.0, n),
+        structural_damping=0.005,
+        dofs=dofs,
+    ).broadcast()
+
+    def solve(confirm):
+        options = jf.SolverOptions(confirm=confirm)
+        return jax.jit(jax.vmap(lambda s: flutter_speed(s, lags, 5.0, options)))(batch)
+
+    reduced, eig = solve("reduced"), solve("eig")
+    np.testing.assert_array_equal(np.asarray(reduced.status), np.asarray(eig.status))
+    np.testing.assert_array_equal(np.asarray(reduced.kind), np.asarray(eig.kind))
+    found = np.isfinite(np.asarray(eig.speed))
+    assert found.sum() > n // 2
+    for field, rtol in (("speed", 1e-11), ("frequency", 1e-9), ("growth_slope", 1e-8)):
+        np.testing.assert_allclose(
+            np.asarray(getattr(reduced, field))[found],
+            np.asarray(getattr(eig, field))[found],
+            rtol=rtol,
+            atol=1e-12,
+        )
+    np.testing.assert_allclose(
+        np.asarray(reduced.eigenvector)[found], np.asarray(eig.eigenvector)[found], atol=1e-8
+    )

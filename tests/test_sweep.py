@@ -37,25 +37,32 @@ SHARDED = textwrap.dedent(
     import numpy as np
     import jax
     from jaxflutter.sweep import sweep
-    r = sweep(wz=np.array({wz}), wd=np.array({wd}), chunk_size=6)
+    r = sweep(wz=np.array({wz}), wd=np.array({wd}), chunk_size={chunk})
     print(json.dumps(dict(devices=jax.device_count(), speed=r.speed.tolist(),
                           kind=r.kind.tolist())))
     """
 )
 
 
-def test_sharded_over_two_devices_equals_one_device():
+@pytest.mark.parametrize(
+    ("wz", "wd", "chunk"),
+    [(WZ, WD, 6), (np.linspace(0.3, 2.0, 20), np.linspace(0.1, 2.8, 30), 600)],
+    ids=["small-chunks", "600-point-chunk"],
+)
+def test_two_host_devices_equal_one_device(wz, wd, chunk):
     """Two fake CPU devices (a subprocess, since the device count is fixed at JAX start-up)
-    give the one-device surface exactly; the timeout turns a hang into a failure."""
+    give the one-device surface exactly; the timeout turns a hang into a failure. A chunk
+    of 600 points once deadlocked jaxlib's batched LAPACK kernels across the two devices
+    (the sweep now keeps host work on one device)."""
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    code = SHARDED.format(wz=WZ.tolist(), wd=WD.tolist())
+    code = SHARDED.format(wz=wz.tolist(), wd=wd.tolist(), chunk=chunk)
     proc = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     sharded = json.loads(proc.stdout.strip().splitlines()[-1])
     assert sharded["devices"] == 2
-    single = sweep(wz=WZ, wd=WD, chunk_size=6)
+    single = sweep(wz=wz, wd=wd, chunk_size=chunk)
     np.testing.assert_array_equal(np.array(sharded["kind"]), single.kind)
     np.testing.assert_allclose(np.array(sharded["speed"]), single.speed, rtol=1e-12)
 
