@@ -14,6 +14,8 @@ Plotting modules (``jaxflutter.plotting``, ``jaxflutter.response_plot``) are
 not imported here, so that importing the library does not load matplotlib.
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from . import _config  # noqa: F401  (turns on float64 before any array is made)
 from .constraints import design_ks_damping_constraint, ks_aggregate, ks_damping_constraint
 from .design import (
@@ -82,7 +84,13 @@ from .timedomain import Response, growth_rate, simulate
 from .vg import VGOptions, vg_analysis, vg_curves, vg_flutter, wake_function
 from .vlm import analytic_transfer_function, transfer_function
 
+try:
+    __version__ = version("jaxflutter")
+except PackageNotFoundError:  # a source tree on PYTHONPATH, not installed
+    __version__ = "0+unknown"
+
 __all__ = [
+    "__version__",
     "DOF_NAMES",
     "FIT8",
     "JONES",

@@ -57,7 +57,25 @@ from .statespace import (
 )
 
 
-class Kind(enum.IntEnum):
+class _Code(enum.IntEnum):
+    """An integer code that also accepts a 0-d array (``Kind(result.kind)``)."""
+
+    @classmethod
+    def _missing_(cls, value: object) -> _Code | None:
+        if getattr(value, "shape", None) == () and not isinstance(value, jax.core.Tracer):
+            number = np.asarray(value)
+            if np.issubdtype(number.dtype, np.integer):
+                return cls(int(number))
+        return None
+
+    @classmethod
+    def names(cls, codes: ArrayLike) -> np.ndarray:
+        """The member names of an array of codes, same shape (``"?"`` for unknown codes)."""
+        lookup = {member.value: member.name for member in cls}
+        return np.vectorize(lambda c: lookup.get(int(c), "?"), otypes=[object])(np.asarray(codes))
+
+
+class Kind(_Code):
     """What happens at the onset speed."""
 
     NONE = 0
@@ -65,7 +83,7 @@ class Kind(enum.IntEnum):
     DIVERGENCE = 2
 
 
-class Status(enum.IntEnum):
+class Status(_Code):
     """Outcome of the root solve."""
 
     CONVERGED = 0
@@ -176,6 +194,66 @@ class FlutterResult(NamedTuple):
     eigenvector: Complex[Array, "... n"]
     status: Int[Array, ...]
     growth_slope: Float[Array, ...]
+
+    def summary(self) -> str:
+        """One line per onset (a batch: counts by kind and status, and the speed range)."""
+        return describe_onset(self, "\n")
+
+    def __repr__(self) -> str:
+        return describe_onset(self, None)
+
+
+def describe_onset(result: FlutterResult, separator: str | None) -> str:
+    """Readable text of a :class:`FlutterResult`: ``repr`` (``separator=None``) or a summary.
+
+    Concrete values only: under ``jit`` or ``vmap`` (tracers) it falls back to
+    the plain tuple ``repr``.
+    """
+    fields = tuple(result)
+    if any(isinstance(x, jax.core.Tracer) for x in fields):
+        return (
+            "FlutterResult("
+            + ", ".join(
+                f"{name}={value!r}" for name, value in zip(result._fields, fields, strict=True)
+            )
+            + ")"
+        )
+    kind, status = np.asarray(result.kind), np.asarray(result.status)
+    speed = np.asarray(result.speed)
+    if kind.shape == ():
+        k_name, s_name = Kind(int(kind)).name, Status(int(status)).name
+        values = {
+            "speed": float(speed),
+            "frequency": float(np.asarray(result.frequency)),
+            "reduced_frequency": float(np.asarray(result.reduced_frequency)),
+            "growth_slope": float(np.asarray(result.growth_slope)),
+        }
+        if separator is None:
+            numbers = ", ".join(f"{name}={value:.10g}" for name, value in values.items())
+            return f"FlutterResult(kind={k_name}, status={s_name}, {numbers})"
+        if k_name == "NONE":
+            return f"no onset in range (status {s_name})"
+        return (
+            f"{k_name.lower()} at U = V/(b omega_alpha) = {values['speed']:.10g}, "
+            f"omega/omega_alpha = {values['frequency']:.6g}, "
+            f"k = {values['reduced_frequency']:.6g} (status {s_name})"
+        )
+
+    def counts(codes: np.ndarray, enum_type: type[_Code]) -> str:
+        names, number = np.unique(enum_type.names(codes), return_counts=True)
+        return ", ".join(f"{name} {count}" for name, count in zip(names, number, strict=True))
+
+    finite = speed[np.isfinite(speed)]
+    span = f"{finite.min():.6g} to {finite.max():.6g}" if finite.size else "none in range"
+    parts = [
+        f"shape={kind.shape}",
+        f"kind: {counts(kind, Kind)}",
+        f"status: {counts(status, Status)}",
+        f"speed: {span}",
+    ]
+    if separator is None:
+        return "FlutterResult(" + "; ".join(parts) + ")"
+    return separator.join(parts)
 
 
 def speed_grid(vmax: ArrayLike, n_grid: int, n_low: int = 0) -> Float[Array, " n"]:

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike
 
 from .divergence import divergence_speed
-from .flutter import FlutterResult, Kind, Status, normalise_mode, status_code
+from .flutter import FlutterResult, Kind, Status, describe_onset, normalise_mode, status_code
 from .matrices import static_aero_stiffness, stiffness_matrix
 from .section import Section, check_range, valid_mask
 
@@ -238,3 +238,29 @@ def assemble_onset(
         )
 
     return masked(flutter), masked(onset), jnp.where(valid, u_div, nan)
+
+
+def describe_analysis(analysis: NamedTuple, separator: str | None) -> str:
+    """Readable text of a V-g or p-k analysis: ``repr`` (``separator=None``) or a summary.
+
+    The onset (:func:`~jaxflutter.flutter.describe_onset`), the column of the
+    fluttering mode and the static divergence speed; one section only (a
+    batch, or tracers, fall back to the plain tuple ``repr``).
+    """
+    name = type(analysis).__name__
+    mode = analysis.flutter_mode
+    divergence = analysis.divergence_speed
+    if isinstance(mode, jax.core.Tracer) or jnp.ndim(mode) != 0:
+        return (
+            f"{name}("
+            + ", ".join(
+                f"{field}={value!r}"
+                for field, value in zip(analysis._fields, analysis, strict=True)
+            )
+            + ")"
+        )
+    onset = analysis.result
+    extra = f"flutter_mode={int(mode)}, divergence_speed={float(divergence):.10g}"
+    if separator is None:
+        return f"{name}(result={describe_onset(onset, None)}, {extra})"
+    return separator.join([describe_onset(onset, separator), extra.replace(", ", separator)])

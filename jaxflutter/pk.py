@@ -80,6 +80,7 @@ from .onset import (
     assemble_onset,
     check_concrete_inputs,
     checked_inputs,
+    describe_analysis,
 )
 from .section import Section
 from .vg import (
@@ -343,6 +344,13 @@ class PKAnalysis(NamedTuple):
     unstable_at_low_speed: Bool[Array, " n"]
     divergence_speed: Float[Array, ""]
     curves: PKCurves
+
+    def summary(self) -> str:
+        """The onset, the fluttering mode's column and the divergence speed, one per line."""
+        return describe_analysis(self, "\n")
+
+    def __repr__(self) -> str:
+        return describe_analysis(self, None)
 
 
 def _neutral_offset(curves: PKCurves) -> Array:

@@ -96,6 +96,7 @@ from .onset import (
     assemble_onset,
     check_concrete_inputs,
     checked_inputs,
+    describe_analysis,
 )
 from .section import Section
 from .statespace import left_eigenvectors
@@ -579,6 +580,13 @@ class VGAnalysis(NamedTuple):
     unstable_at_low_speed: Bool[Array, " n"]
     divergence_speed: Float[Array, ""]
     curves: VGCurves
+
+    def summary(self) -> str:
+        """The onset, the fluttering mode's column and the divergence speed, one per line."""
+        return describe_analysis(self, "\n")
+
+    def __repr__(self) -> str:
+        return describe_analysis(self, None)
 
 
 def vg_analysis(

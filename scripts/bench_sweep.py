@@ -1,12 +1,12 @@
 """Issue 4 benchmark: the Fig. 13 surface (200 x 200) against a NumPy/SciPy reference.
 
-Prints, from one run: jaxflutter's wall time after compilation, its compilation
-time and peak memory; the reference's time per point on a random subset of the
-same points (batched numpy.linalg.eigvals over a speed grid, then
-scipy.optimize.brentq per point); the per-point speed-up, as the median over
-paired rounds (each round times the sweep, then a share of the reference
-points); kind agreement and the largest relative speed difference where both
-find the same crossing.
+Prints, from one run: jaxflutter's wall time after compilation, the first
+call's time (compilation and one sweep) and peak memory; the reference's time
+per point on a random subset of the same points (batched numpy.linalg.eigvals
+over a speed grid, then scipy.optimize.brentq per point); the per-point
+speed-up, as the median over paired rounds (each round times the sweep, then a
+share of the reference points); kind agreement and the largest relative speed
+difference where both find the same crossing.
 
 Usage: python scripts/bench_sweep.py [n_per_axis] [n_reference] [rounds]
 """
@@ -48,9 +48,10 @@ def reference_onset(coefficients, vmax=5.0, n_speeds=100, tol=1e-10):
 def main(n: int = 200, n_reference: int = 500, rounds: int = 5) -> None:
     wd = np.linspace(0.02, 3.0, n)
     wz = np.linspace(0.02, 3.0, n)
+    # The first call compiles for the 2048-point chunk shape and sweeps once.
     t0 = time.perf_counter()
-    sweep(wz=wz[:2], wd=wd[:2], chunk_size=2048)  # compile (chunk shape is fixed)
-    compile_time = time.perf_counter() - t0
+    sweep(wz=wz, wd=wd, chunk_size=2048)
+    first_call = time.perf_counter() - t0
 
     rng = np.random.default_rng(0)
     picks = rng.choice(n * n, size=min(n_reference, n * n), replace=False)
@@ -82,7 +83,8 @@ def main(n: int = 200, n_reference: int = 500, rounds: int = 5) -> None:
     print(f"Fig. 13, {n} x {n} = {n * n} points, 3 dof, a = 0, kappa = 0.2, fit wake:")
     print(
         f"  jaxflutter: {jax_time:.2f} s wall (median of {rounds}, after compilation), "
-        f"{jax_time / n / n * 1e6:.1f} us per point; compilation {compile_time:.1f} s; "
+        f"{jax_time / n / n * 1e6:.1f} us per point; first call (compilation and one "
+        f"sweep) {first_call:.1f} s; "
         f"peak memory {peak_mb:.0f} MB"
     )
     same_kind, rel = 0, []

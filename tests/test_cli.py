@@ -471,3 +471,13 @@ def test_console_script_exit_status_without_traceback():
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.startswith("jaxflutter eig: error: --kappa: kappa must be in ")
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+
+
+def test_version(capsys):
+    """--version prints the installed distribution's version (importlib.metadata) and exits 0."""
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"jaxflutter {version('jaxflutter')}"

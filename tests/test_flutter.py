@@ -271,3 +271,35 @@ def test_reduced_confirmation_equals_eig_confirmation(dofs, lags):
     np.testing.assert_allclose(
         np.asarray(reduced.eigenvector)[found], np.asarray(eig.eigenvector)[found], atol=1e-8
     )
+
+
+def test_results_read_with_enum_names():
+    """repr and summary() name the kind and status, and print the speed that the closed form
+    of Eq. (16)-(17) gives (camber alone; the 8-term fit is within 1e-3 of exact C(k));
+    Kind(...) and Status(...) take the result's 0-d arrays; names() maps a batch."""
+    _, _, v_f = camber_alone_reference(0.2)
+    result = flutter_speed(jf.thin_plate_section(0.0, 0.2, dofs="camber"), FIT8)
+    assert Kind(result.kind) is Kind.FLUTTER and Status(result.status) is Status.CONVERGED
+    text = repr(result)
+    assert text.startswith("FlutterResult(kind=FLUTTER, status=CONVERGED, speed=")
+    printed = float(text.split("speed=")[1].split(",")[0])
+    assert printed == pytest.approx(v_f, rel=1e-3)
+    assert printed == pytest.approx(float(result.speed), rel=1e-9)
+    assert result.summary().startswith("flutter at U = V/(b omega_alpha) = ")
+    with pytest.raises(ValueError):
+        Kind(jnp.asarray(7))
+
+    wd = np.array([0.1, 0.5, 1.0])
+    batch = jf.thin_plate_section(0.0, 0.2, 1.0, wd).broadcast()
+    results = jax.vmap(lambda s: flutter_speed(s, FIT8))(batch)
+    names = Status.names(results.status)
+    assert names.shape == wd.shape and set(names) <= {s.name for s in Status}
+    assert list(Kind.names(results.kind)) == [Kind(int(k)).name for k in results.kind]
+    assert repr(results).startswith("FlutterResult(shape=(3,); kind: ")
+
+    # Under jit the fields are tracers: the repr falls back to the plain fields.
+    def traced(section):
+        assert repr(flutter_speed(section, FIT8)).startswith("FlutterResult(speed=")
+        return 0.0
+
+    jax.jit(traced)(jf.thin_plate_section(0.0, 0.2, 1.0, 0.5))

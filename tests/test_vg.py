@@ -272,3 +272,16 @@ def test_command_line(tmp_path, capsys):
     assert len(err) == 1 and "--vmax" in err[0]
     assert main(["vg", "--kappa", "0.2", "--wz", "1", "--wd", "1", "--compare", "roll"]) == 2
     assert "dofs" in capsys.readouterr().err
+
+
+def test_analysis_repr_and_summary_name_the_onset():
+    """VGAnalysis and PKAnalysis print the onset with enum names, the fluttering mode's
+    column and the divergence speed, on camber alone, which flutters (Eq. 16-17)."""
+    section = jf.thin_plate_section(0.0, 0.2, dofs="camber")
+    for analysis in (jf.vg_analysis(section), jf.pk_analysis(section)):
+        name = type(analysis).__name__
+        text = repr(analysis)
+        assert text.startswith(f"{name}(result=FlutterResult(kind=FLUTTER, status=CONVERGED")
+        assert "flutter_mode=0" in text
+        lines = analysis.summary().splitlines()
+        assert lines[0].startswith("flutter at U = ") and lines[-1].startswith("divergence_speed=")

@@ -15,6 +15,8 @@ import sys
 import warnings
 from collections.abc import Sequence
 
+from .. import __version__
+
 #: sub-command modules, in the order ``--help`` lists them.
 COMMANDS = (
     "eig",
@@ -50,6 +52,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="jaxflutter", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"jaxflutter {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:
         try:
