@@ -28,9 +28,11 @@ AXES = ("a", "kappa", "wz", "wd")
 
 
 class SweepResult(NamedTuple):
-    """Onset over a grid; arrays are shaped by the axes of length > 1, in ``AXES`` order.
+    """Onset over a grid; arrays are ``[ia, ik, iz, id]`` in ``AXES`` order.
 
-    For the Fig. 13 case (one ``a``, one ``kappa``) arrays are ``[iz, id]``.
+    The ``a`` and ``kappa`` axes are dropped where they hold one value, so the
+    Fig. 13 case (one ``a``, one ``kappa``) gives ``[iz, id]``; ``wz`` and
+    ``wd`` are always kept (one ``wz`` gives ``[1, n_wd]``).
 
     Attributes:
         axes: the grid values per axis name (``a``, ``kappa``, ``wz``, ``wd``), 1-D.
@@ -72,11 +74,17 @@ _solve_chunk_jit = jax.jit(_solve_chunk, static_argnames="options")
 
 
 def _progress_bar(done: int, total: int, start: float) -> None:
+    """Progress on stderr: a redrawn bar on a terminal, a plain line per chunk in a log."""
+    elapsed = time.perf_counter() - start
+    # No rate before the first chunk has taken measurable time (it would read "0/s").
+    rate = f", {done / elapsed:,.0f} points/s" if elapsed > 1e-3 and done else ""
+    if not sys.stderr.isatty():
+        print(f"sweep: {done}/{total} points ({100 * done / total:.0f}%){rate}", file=sys.stderr)
+        return
     width = 30
     filled = int(width * done / total)
-    rate = done / max(time.perf_counter() - start, 1e-9)
     print(
-        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} points ({rate:,.0f}/s)",
+        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} points{rate}",
         end="" if done < total else "\n",
         file=sys.stderr,
         flush=True,
@@ -163,7 +171,9 @@ def sweep(
             store.append(np.asarray(array)[:n])
         if report:
             report(min(lo + chunk, total), total, start)
-    keep = tuple(i for i, v in enumerate(values.values()) if v.size > 1)
+    keep = tuple(
+        i for i, (name, v) in enumerate(values.items()) if v.size > 1 or name in ("wz", "wd")
+    )
     squeezed = tuple(s for i, s in enumerate(shape) if i in keep)
 
     def arrange(store: list[np.ndarray]) -> np.ndarray:

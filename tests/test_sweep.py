@@ -109,3 +109,31 @@ def test_sweep_unwritable_out_fails_before_the_sweep(tmp_path, capsys, monkeypat
     _, err = capsys.readouterr()
     assert code == 2 and err.count("\n") == 1
     assert err.startswith("jaxflutter sweep: error: --out ") and "does not exist" in err
+
+
+def test_progress_in_a_log_is_one_line_per_chunk(capsys):
+    """With stderr not a terminal (a log, or pytest's capture), progress is a plain line per
+    chunk with the percentage, and no rate when no time has passed."""
+    import time
+
+    from jaxflutter.sweep import _progress_bar
+
+    _progress_bar(2048, 4096, time.perf_counter() - 2.0)
+    _progress_bar(4096, 4096, time.perf_counter() + 1.0)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("sweep: 2048/4096 points (50%), ") and lines[0].endswith("points/s")
+    assert lines[1] == "sweep: 4096/4096 points (100%)"
+
+
+def test_one_wz_keeps_the_iz_id_shape():
+    """One wz value gives [1, n_wd] (the documented [iz, id]); a range of kappa adds its axis
+    in front. Each point is the single-section solve (a consistency check of the layout)."""
+    wd = np.array([0.1, 0.5])
+    row = sweep(wz=1.0, wd=wd, chunk_size=4)
+    assert row.speed.shape == (1, 2)
+    cube = sweep(kappa=[0.1, 0.2], wz=1.0, wd=wd, chunk_size=4)
+    assert cube.speed.shape == (2, 1, 2)
+    for ik, kappa in enumerate([0.1, 0.2]):
+        for i_d, w in enumerate(wd):
+            one = jf.flutter_speed(jf.thin_plate_section(0.0, kappa, 1.0, w), jf.FIT8)
+            assert cube.speed[ik, 0, i_d] == pytest.approx(float(one.speed), rel=1e-12)

@@ -265,14 +265,22 @@ def check_positive(option: str, value: float, what: str = "") -> float:
     return value
 
 
+#: What each ``--aero`` choice means, in the help text of the commands that offer it.
+AERO_MEANINGS = {
+    "fit": "high-order Wagner lag fit",
+    "jones": "R. T. Jones two-term",
+    "exact": "Theodorsen C(k) (frequency domain only)",
+    "quasi-steady": "no wake",
+}
+
+
 def add_aero_option(parser: argparse.ArgumentParser, choices=AERO_CHOICES, default="fit") -> None:
+    meanings = ", ".join(f"{name} = {AERO_MEANINGS[name]}" for name in choices)
     parser.add_argument(
         "--aero",
         default=default,
         choices=choices,
-        help=f"wake model (default {default}): fit = high-order Wagner lag fit, "
-        "jones = R. T. Jones two-term, exact = Theodorsen C(k) (frequency domain only), "
-        "quasi-steady = no wake",
+        help=f"wake model (default {default}): {meanings}",
     )
 
 

@@ -9,7 +9,9 @@ from ._common import check_output_folder
 
 def register(sub) -> None:
     p = sub.add_parser("paper", help="reproduce the paper's figures, Table 1 and quoted numbers")
-    p.add_argument("--out", default="paper-out", help="output folder (default paper-out)")
+    p.add_argument(
+        "--out", default="paper-out", metavar="DIR", help="output folder (default paper-out)"
+    )
     p.add_argument("--quick", action="store_true", help="coarse grids (a quick look)")
     p.set_defaults(run=run)
 

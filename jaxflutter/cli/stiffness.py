@@ -94,7 +94,12 @@ def register(subparsers: Any) -> None:
         default=16,
         help=f"finite elements across the chord, even, in [2, {MAX_CHORD_ELEMENTS}] (default 16)",
     )
-    p.add_argument("--plot", metavar="PATH", default=None, help="save the figure (PNG, PDF, SVG)")
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        default=None,
+        help="save the figure (PNG, PDF or SVG, by extension)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 

@@ -54,7 +54,7 @@ def register(sub) -> None:
     add_aero_option(p, choices=("fit", "jones", "quasi-steady"))
     p.add_argument("--vmax", type=finite_float, default=5.0, help="upper speed, V/(b omega_alpha)")
     p.add_argument("--chunk", type=int, default=2048, help="points per compiled call")
-    p.add_argument("--out", required=True, help="results .npz")
+    p.add_argument("--out", required=True, metavar="NPZ", help="write the results (.npz) here")
     p.add_argument("--plot", metavar="PNG", help="draw the (wd, wz) surface")
     p.set_defaults(run=run)
 

@@ -202,7 +202,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="UVLM against Eq. (8)-(11): lift, bimoment and moment transfer functions "
         "of a harmonically oscillating mode (Figs. 5-6).",
     )
-    p.add_argument("--mode", default="camber", help=f"oscillating mode: {', '.join(MODE_NAMES)}")
+    p.add_argument(
+        "--mode",
+        default="camber",
+        choices=MODE_NAMES,
+        help=f"oscillating mode: {', '.join(MODE_NAMES)} (default camber)",
+    )
     p.add_argument(
         "--k",
         default="0.05:2:20",
