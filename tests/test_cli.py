@@ -122,6 +122,7 @@ def test_flutter_none_in_range_gives_nulls(capsys):
         (["--kappa", "0.2", "--wz", "1", "--wd", "1", "--method", "x"], "--method", "choice"),
         (["--design", "no-such-design.toml"], "--design", "cannot read design file"),
         (["--design", DESIGN, "--vmax", "-1"], "--vmax", "m/s > 0"),
+        (["--design", DESIGN, "--kappa", "0.3", "--wz", "2"], "--kappa, --wz", "drop"),
     ],
 )
 def test_flutter_bad_input_is_one_line_exit_2(capsys, args, option, needle):
@@ -481,3 +482,41 @@ def test_version(capsys):
         main(["--version"])
     assert exit_info.value.code == 0
     assert capsys.readouterr().out.strip() == f"jaxflutter {version('jaxflutter')}"
+
+
+@pytest.mark.parametrize("setting", ["folder", "off"])
+def test_compilation_cache_follows_the_environment(tmp_path, setting):
+    """The command line keeps compiled programs in $JAXFLUTTER_CACHE_DIR (a subprocess:
+    the cache is process-wide JAX configuration); "off" writes nothing."""
+    import os
+
+    folder = tmp_path / "cache"
+    value = str(folder) if setting == "folder" else "off"
+    env = dict(os.environ, JAXFLUTTER_CACHE_DIR=value, XDG_CACHE_HOME=str(tmp_path / "xdg"))
+    args = ["eig", "--kappa", "0.2", "--wz", "1", "--wd", "0.1", "--speed", "0.3", "--json"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "jaxflutter", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    written = sorted(p.name for p in folder.glob("*")) if folder.exists() else []
+    if setting == "folder":
+        assert any(name.endswith("-cache") for name in written)
+    else:
+        assert written == [] and not (tmp_path / "xdg").exists()
+
+
+def test_help_texts_are_plain(capsys):
+    """Every --help is plain text (no reST double backticks) and names --plot files PNG."""
+    from jaxflutter.cli import COMMANDS
+
+    for command in ("", *COMMANDS):
+        with pytest.raises(SystemExit):
+            main([command, "--help"] if command else ["--help"])
+        text = capsys.readouterr().out
+        assert "``" not in text, command
+        if "--plot" in text:
+            assert "--plot PNG" in text, command

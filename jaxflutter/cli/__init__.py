@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 from collections.abc import Sequence
 
 from .. import __version__
+from ._common import first_line
 
 #: sub-command modules, in the order ``--help`` lists them.
 COMMANDS = (
@@ -51,7 +53,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="jaxflutter", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="jaxflutter", description=first_line(__doc__))
     parser.add_argument("--version", action="version", version=f"jaxflutter {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:
@@ -63,6 +65,42 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         module.register(sub)
     return parser
+
+
+#: Environment variable with the folder of the command line's persistent compilation
+#: cache; ``off`` (or ``0``, or empty) runs without one.
+CACHE_VARIABLE = "JAXFLUTTER_CACHE_DIR"
+
+
+def compilation_cache_dir() -> str | None:
+    """The command line's compilation-cache folder, or None when it is switched off.
+
+    ``$JAXFLUTTER_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/jaxflutter/jax`` (``~/.cache``
+    when ``XDG_CACHE_HOME`` is unset).
+    """
+    value = os.environ.get(CACHE_VARIABLE)
+    if value is not None:
+        return None if value.strip().lower() in ("", "0", "off") else value
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "jaxflutter", "jax")
+
+
+def _enable_compilation_cache() -> None:
+    """Keep compiled programs between runs (a command's own compute is milliseconds; its
+    compilation, seconds). A cache the user set up for JAX already is left alone."""
+    import jax
+
+    path = compilation_cache_dir()
+    if path is None or jax.config.jax_compilation_cache_dir:
+        return
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError:  # e.g. a read-only home: run without the cache
+        return
+    jax.config.update("jax_compilation_cache_dir", path)
+    # Every program counts: each of ours compiles in well under JAX's 1 s default.
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 def _one_line(err: BaseException) -> str:
@@ -85,6 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         prog = f"{parser.prog} {args.command}"
+        _enable_compilation_cache()
         with warnings.catch_warnings():  # e.g. a RangeWarning: one line, like the errors
             warnings.showwarning = _warning_printer(prog)
             return int(args.run(args) or 0)

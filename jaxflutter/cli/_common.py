@@ -28,9 +28,16 @@ def finite_float(text: str) -> float:
     return value
 
 
-def add_section_options(parser: argparse.ArgumentParser, *, grid: bool = False) -> None:
-    """The section options; with ``grid``, ``--wz``/``--wd`` are strings parsed later."""
+def add_section_options(
+    parser: argparse.ArgumentParser, *, grid: bool = False, design: bool = False
+) -> None:
+    """The section options; with ``grid``, ``--wz``/``--wd`` are strings parsed later.
+
+    ``design``: the command also takes ``--design``, which replaces them (``--kappa``
+    is then required only without it).
+    """
     ratio = str if grid else finite_float
+    required = "required, unless --design" if design else "required"
     parser.add_argument(
         "--dofs",
         default="plunge,pitch,camber",
@@ -43,7 +50,10 @@ def add_section_options(parser: argparse.ArgumentParser, *, grid: bool = False) 
         help="elastic axis aft of mid-chord, semi-chords, |a| < 1",
     )
     parser.add_argument(
-        "--kappa", type=finite_float, default=None, help="inverse mass ratio pi rho b^2 / m, > 0"
+        "--kappa",
+        type=finite_float,
+        default=None,
+        help=f"inverse mass ratio pi rho b^2 / m, > 0 ({required})",
     )
     parser.add_argument(
         "--wz", type=ratio, default=None, help="omega_zeta / omega_alpha (needed with plunge)"
@@ -256,6 +266,11 @@ def _check_writable_folder(option: str, path: str, folder: str) -> None:
         raise ValueError(
             f"{option} {path!r}: cannot write in {folder!r} ({err.strerror or err})"
         ) from None
+
+
+def first_line(doc: str | None) -> str:
+    """A docstring's first line as plain ``--help`` text (no reST literal backticks)."""
+    return (doc or "").splitlines()[0].replace("``", "")
 
 
 def check_positive(option: str, value: float, what: str = "") -> float:

@@ -34,6 +34,32 @@ def add_design_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The section options and their defaults: a design file sets all of them.
+_SECTION_DEFAULTS = {
+    "dofs": "plunge,pitch,camber",
+    "a": 0.0,
+    "kappa": None,
+    "wz": None,
+    "wd": None,
+    "xa": None,
+    "ra2": None,
+    "rd2": None,
+    "gs": 0.0,
+}
+
+
+def reject_section_options(args: argparse.Namespace) -> None:
+    """``ValueError`` naming every section option given with ``--design`` (which sets them all)."""
+    given = [
+        f"--{name}" for name, default in _SECTION_DEFAULTS.items() if getattr(args, name) != default
+    ]
+    if given:
+        raise ValueError(
+            f"--design sets the whole section; drop {', '.join(given)} "
+            "(or leave out --design and give the section options)"
+        )
+
+
 def flutter_from_design(
     path: str, aero: str = "fit", vmax_ms: float = 100.0, method: str = "statespace"
 ) -> dict[str, Any]:

@@ -20,14 +20,19 @@ from ._common import (
     print_json,
     section_from_args,
 )
-from .design_support import add_design_option, flutter_from_design, print_design_report
+from .design_support import (
+    add_design_option,
+    flutter_from_design,
+    print_design_report,
+    reject_section_options,
+)
 
 METHODS = ("statespace", "vg", "pk")
 
 
 def register(sub) -> None:
     p = sub.add_parser("flutter", help="flutter and divergence speed of one section")
-    add_section_options(p)
+    add_section_options(p, design=True)
     p.add_argument(
         "--method",
         choices=METHODS,
@@ -60,6 +65,7 @@ def solve(section, method: str, aero: str, vmax: float):
 def run(args: argparse.Namespace) -> int:
     check_output("--plot", args.plot)  # before the solve, not after it
     if args.design:
+        reject_section_options(args)
         out = flutter_from_design(
             args.design, args.aero, 100.0 if args.vmax is None else args.vmax, args.method
         )

@@ -27,7 +27,7 @@ from ..structure.plate import (
     camber_stiffness_limits,
     converged_camber_stiffness,
 )
-from ._common import check_output, finite_float, print_json
+from ._common import check_output, finite_float, first_line, print_json
 
 #: largest aspect ratio: the mesh has a fixed number of elements along the span, so
 #: longer plates stretch them and the fit drifts (4% high at s/2b = 1000, negative
@@ -73,7 +73,7 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "stiffness",
         help="camber stiffness K_delta/(E eps^3) of a cantilever plate vs aspect ratio (Fig. 3)",
-        description=__doc__.splitlines()[0],
+        description=first_line(__doc__),
     )
     p.add_argument(
         "--nu", type=finite_float, default=0.3, help="Poisson's ratio, in (-1, 0.5) (default 0.3)"

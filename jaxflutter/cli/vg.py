@@ -30,6 +30,7 @@ from ._common import (
     check_output,
     finite_float,
     finite_or_none,
+    first_line,
     fmt,
     positive_speed,
     print_json,
@@ -43,7 +44,7 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "vg",
         help="V-g (k) method: flutter point, mode table, V-g/V-omega plot",
-        description=__doc__.splitlines()[0],
+        description=first_line(__doc__),
     )
     add_section_options(p)
     p.add_argument(
