@@ -455,14 +455,7 @@ def _inverse_iteration_confirm(
     matrix, mu = _serialised((coefficients.at(speed).astype(complex), mu), chi)
     n = matrix.shape[0]
     factors = jax.scipy.linalg.lu_factor(matrix - mu * jnp.eye(n, dtype=complex))
-    right = left = jnp.ones(n, complex)
-    for _ in range(2):
-        right = jax.scipy.linalg.lu_solve(factors, right)
-        right = right / jnp.linalg.norm(right)
-        left = _serialised(left, right)
-        left = jax.scipy.linalg.lu_solve(factors, left, trans=1)
-        left = left / jnp.linalg.norm(left)
-        right = _serialised(right, left)
+    right, left = _two_sided_inverse_iteration(factors, n, complex)
     left = left / (left @ right)
     value = left @ (matrix @ right)
     d_lambda = left @ (coefficients.derivative(speed).astype(complex) @ right)
@@ -498,7 +491,13 @@ def _null_vectors(matrix: Array) -> tuple[Array, Array]:
         return right, left
     scale = jnp.max(jnp.abs(matrix))
     factors = jax.scipy.linalg.lu_factor(matrix + 1e-14 * scale * jnp.eye(n, dtype=matrix.dtype))
-    right = left = jnp.ones(n, matrix.dtype)
+    return _two_sided_inverse_iteration(factors, n, matrix.dtype)
+
+
+def _two_sided_inverse_iteration(factors, n: int, dtype) -> tuple[Array, Array]:
+    """Two steps of inverse iteration from ``ones`` with an LU (``lu_factor``) of a nearly
+    singular matrix: unit right and left vectors, the solves kept one at a time."""
+    right = left = jnp.ones(n, dtype)
     for _ in range(2):
         right = jax.scipy.linalg.lu_solve(factors, right)
         right = right / jnp.linalg.norm(right)

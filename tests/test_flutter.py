@@ -161,20 +161,26 @@ def test_forward_reverse_and_vmap_grad_agree():
             )
 
 
-@pytest.mark.parametrize("lags", [jf.JONES, FIT8], ids=["jones", "fit"])
-def test_routh_bracketing_equals_eig_bracketing(lags):
-    """The Routh-Hurwitz bracketing with its inverse-iteration confirmation (default) and the
-    eig-grid bracketing agree on random 3-dof sections: same kind everywhere; speed, frequency,
-    mode and growth slope where both converge; the dense NumPy onset where only one does."""
-    rng = np.random.default_rng(7)
-    n = 300
-    batch = jf.thin_plate_section(
+def _random_sections(seed: int, n: int, dofs=("plunge", "pitch", "camber")):
+    """A batch of ``n`` random thin-plate sections (a, kappa, wz, wd uniform; g_s = 0.005)."""
+    rng = np.random.default_rng(seed)
+    return jf.thin_plate_section(
         rng.uniform(-0.4, 0.4, n),
         rng.uniform(0.02, 0.5, n),
         rng.uniform(0.02, 3.0, n),
         rng.uniform(0.02, 3.0, n),
         structural_damping=0.005,
+        dofs=dofs,
     ).broadcast()
+
+
+@pytest.mark.parametrize("lags", [jf.JONES, FIT8], ids=["jones", "fit"])
+def test_routh_bracketing_equals_eig_bracketing(lags):
+    """The Routh-Hurwitz bracketing with its confirmation (default) and the
+    eig-grid bracketing agree on random 3-dof sections: same kind everywhere; speed, frequency,
+    mode and growth slope where both converge; the dense NumPy onset where only one does."""
+    n = 300
+    batch = _random_sections(7, n)
 
     def solve(bracket):
         options = jf.SolverOptions(bracket=bracket)
@@ -241,16 +247,8 @@ def test_reduced_confirmation_equals_eig_confirmation(dofs, lags):
     """Consistency check (two code paths): the default confirmation through the n_dof x n_dof
     flutter matrix and the one through the state matrix's eig give the same status, kind,
     speed, frequency, mode and growth slope on random sections."""
-    rng = np.random.default_rng(3)
     n = 200
-    batch = jf.thin_plate_section(
-        rng.uniform(-0.4, 0.4, n),
-        rng.uniform(0.02, 0.5, n),
-        rng.uniform(0.02, 3.0, n),
-        rng.uniform(0.02, 3.0, n),
-        structural_damping=0.005,
-        dofs=dofs,
-    ).broadcast()
+    batch = _random_sections(3, n, dofs)
 
     def solve(confirm):
         options = jf.SolverOptions(confirm=confirm)
