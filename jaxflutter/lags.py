@@ -15,6 +15,7 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Complex
 
 from . import _config  # noqa: F401  (float64 on before the arrays below are made)
@@ -41,9 +42,19 @@ class LagApproximation:
 
 
 def lag_approximation(amplitudes, poles, name: str = "custom") -> LagApproximation:
-    """Build a :class:`LagApproximation` from sequences of ``A_j`` and ``b_j``."""
+    """Build a :class:`LagApproximation` from sequences of ``A_j`` and ``b_j``.
+
+    Plain numbers are kept as NumPy arrays (JAX takes them in at the first
+    solve), so building one, like importing the library's own, starts no JAX
+    backend: ``jax.distributed.initialize`` may still follow. JAX arrays and
+    tracers (a derivative with respect to the lags) stay JAX arrays.
+    """
+    if isinstance(amplitudes, jax.Array) or isinstance(poles, jax.Array):
+        return LagApproximation(
+            jnp.asarray(amplitudes, dtype=float), jnp.asarray(poles, dtype=float), name
+        )
     return LagApproximation(
-        jnp.asarray(amplitudes, dtype=float), jnp.asarray(poles, dtype=float), name
+        np.asarray(amplitudes, dtype=float), np.asarray(poles, dtype=float), name
     )
 
 

@@ -1,19 +1,32 @@
-"""Flutter-speed surfaces: vmapped onset solves over parameter grids, chunked and sharded.
+"""Flutter-speed surfaces: vmapped onset solves over grids; chunked, checkpointed, distributed.
 
 :func:`sweep` solves the state-space onset (:func:`~jaxflutter.flutter.flutter_speed`)
 at every point of the grid ``a x kappa x wz x wd``. Points go through in
 fixed-size chunks, so memory is bounded whatever the grid size and the solve
-compiles once; each chunk is laid across every JAX device present (a
-``NamedSharding`` over a one-axis mesh of the batch), so the same call scales
-over several GPUs or hosts without code changes. The solve is elementwise in
-the batch, so the partitioned computation needs no communication.
+compiles once.
+
+* **Devices.** Each chunk is laid across the process's local accelerators (a
+  ``NamedSharding`` over a one-axis mesh of the batch); the solve is elementwise
+  in the batch, so the partitioned computation needs no communication.
+* **Processes.** Under ``jax.distributed`` (``jax.process_count() > 1``) chunk
+  ``j`` is solved by process ``j mod P`` on its own devices, and the results are
+  gathered to every process at the end (``process_allgather``). The chunks, and
+  so the compiled program each point goes through, are the same for any
+  number of processes: the result is identical to a one-process sweep.
+* **Checkpoints.** With ``checkpoint=DIR`` every finished chunk is written to
+  ``DIR`` (atomically) and a restarted sweep with the same inputs skips it; a
+  sweep with different inputs refuses the folder instead of mixing results.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import NamedTuple
 
 import jax
@@ -25,6 +38,10 @@ from .lags import FIT8, LagApproximation
 from .section import DOF_NAMES, Section, check_range, parse_dofs, thin_plate_section
 
 AXES = ("a", "kappa", "wz", "wd")
+#: the per-point outputs, in the order the solve returns them.
+OUTPUTS = ("speed", "frequency", "kind", "status", "divergence_speed")
+#: file in a checkpoint folder that names the sweep the chunks belong to.
+MANIFEST = "manifest.json"
 
 
 class SweepResult(NamedTuple):
@@ -50,17 +67,9 @@ class SweepResult(NamedTuple):
     status: np.ndarray
     divergence_speed: np.ndarray
 
-    def save(self, path: str) -> None:
+    def save(self, path: str | os.PathLike) -> None:
         """Write an ``.npz`` with the axes and the result arrays."""
-        np.savez(
-            path,
-            **self.axes,
-            speed=self.speed,
-            frequency=self.frequency,
-            kind=self.kind,
-            status=self.status,
-            divergence_speed=self.divergence_speed,
-        )
+        np.savez(path, **self.axes, **{name: getattr(self, name) for name in OUTPUTS})
 
 
 def _solve_chunk(sections: Section, lags: LagApproximation, vmax, options: SolverOptions):
@@ -91,6 +100,90 @@ def _progress_bar(done: int, total: int, start: float) -> None:
     )
 
 
+def _fingerprint(*parts: object) -> str:
+    """A digest of the sweep's inputs: arrays by their exact bytes, the rest by ``repr``."""
+    digest = hashlib.sha256()
+    for part in parts:
+        if isinstance(part, np.ndarray):
+            digest.update(f"{part.dtype}{part.shape}".encode())
+            digest.update(np.ascontiguousarray(part).tobytes())
+        else:
+            digest.update(repr(part).encode())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+class _Checkpoint:
+    """Finished chunks of one sweep in a folder: ``chunk-J.npz`` each, and a manifest."""
+
+    def __init__(self, folder: str | os.PathLike, fingerprint: str, n_chunks: int) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        manifest = self.folder / MANIFEST
+        record = {"fingerprint": fingerprint, "chunks": n_chunks}
+        if manifest.exists():
+            try:
+                found = json.loads(manifest.read_text())
+            except (OSError, ValueError):
+                found = None
+            if found != record:
+                raise ValueError(
+                    f"checkpoint: {self.folder} holds chunks of a different sweep "
+                    "(other grid, section or solver settings); delete it to start afresh"
+                )
+        else:
+            self._write(manifest, lambda f: f.write(json.dumps(record).encode()))
+
+    def path(self, index: int) -> Path:
+        return self.folder / f"chunk-{index:06d}.npz"
+
+    def load(self, index: int) -> list[np.ndarray] | None:
+        """The chunk's outputs, or None where it is not (completely) written."""
+        try:
+            with np.load(self.path(index)) as data:
+                return [data[name] for name in OUTPUTS]
+        except (OSError, ValueError, KeyError, EOFError):
+            return None
+
+    def save(self, index: int, arrays: Sequence[np.ndarray]) -> None:
+        self._write(
+            self.path(index),
+            lambda f: np.savez(f, **dict(zip(OUTPUTS, arrays, strict=True))),
+        )
+
+    @staticmethod
+    def _write(target: Path, write: Callable) -> None:
+        # Write beside, then rename: a killed process leaves no half-written chunk.
+        partial = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        with open(partial, "wb") as f:
+            write(f)
+        os.replace(partial, target)
+
+
+def _gather(mine: dict[int, list[np.ndarray]], sizes: Sequence[int]) -> list[np.ndarray]:
+    """Every process's chunks, in chunk order, on every process (``process_allgather``).
+
+    ``sizes[j]`` is the number of points in chunk ``j``; process ``p`` holds the
+    chunks ``j = p, p + P, ...``. Each process sends one zero-padded block per
+    output; integer codes travel as float64, which holds them exactly.
+    """
+    from jax.experimental import multihost_utils
+
+    n_proc = jax.process_count()
+    per_process, width = -(-len(sizes) // n_proc), max(sizes)
+    columns = []
+    for field, name in enumerate(OUTPUTS):
+        block = np.zeros((per_process, width))
+        for index, arrays in mine.items():
+            block[index // n_proc, : sizes[index]] = arrays[field]
+        everyone = np.asarray(multihost_utils.process_allgather(block, tiled=False))
+        column = np.concatenate(
+            [everyone[j % n_proc, j // n_proc, :size] for j, size in enumerate(sizes)]
+        )
+        columns.append(column.astype(np.int32) if name in ("kind", "status") else column)
+    return columns
+
+
 def sweep(
     dofs: str | Sequence[str] = DOF_NAMES,
     *,
@@ -99,27 +192,44 @@ def sweep(
     wz: float | Sequence[float] = 1.0,
     wd: float | Sequence[float] = 1.0,
     structural_damping: float = 0.0,
+    x_alpha: float | None = None,
+    r_alpha2: float | None = None,
+    r_delta2: float | None = None,
     lags: LagApproximation = FIT8,
     vmax: float = 5.0,
     options: SolverOptions = DEFAULT_OPTIONS,
     chunk_size: int = 2048,
+    checkpoint: str | os.PathLike | None = None,
     progress: bool | Callable[[int, int, float], None] = False,
 ) -> SweepResult:
     """Onset of flutter or divergence on the grid ``a x kappa x wz x wd`` (thin plate).
+
+    Under ``jax.distributed`` every process calls this with the same arguments;
+    each solves its share of the chunks and every process returns the whole result.
 
     Args:
         dofs: active dofs.
         a, kappa, wz, wd: a value or a 1-D sequence per axis (``wz = omega_zeta/omega_alpha``,
             ``wd = omega_delta/omega_alpha``).
         structural_damping: ``g_s`` on every dof.
+        x_alpha, r_alpha2, r_delta2: one value each, overriding the thin plate's
+            ``-a``, ``1/3 + a^2`` and ``4/45`` at every point.
         lags: wake model of the state space.
         vmax: upper end of the speed range.
         options: onset-solver settings.
-        chunk_size: points per compiled call (rounded up to a multiple of the device count).
-        progress: ``True`` for a progress bar on stderr, or a callback ``(done, total, t0)``.
+        chunk_size: points per compiled call (rounded up to a multiple of the local
+            device count).
+        checkpoint: folder for finished chunks; a rerun with the same inputs resumes
+            from it (the folder is left in place; delete it once the result is saved).
+        progress: ``True`` for a progress bar on stderr, or a callback ``(done, total, t0)``
+            (``done`` counts this process's points, resumed ones included).
 
     Returns:
         :class:`SweepResult`.
+
+    Raises:
+        ValueError: naming the parameter, for a bad grid or section, or a checkpoint
+            folder that belongs to another sweep.
     """
     dofs = parse_dofs(dofs)
     values = {
@@ -137,9 +247,16 @@ def sweep(
     flat = [m.ravel() for m in mesh_values]
     total = flat[0].size
     # Every point validated once, on the host, with the user-facing messages.
-    points = thin_plate_section(*flat, dofs=dofs, structural_damping=structural_damping).broadcast()
+    points = thin_plate_section(
+        *flat,
+        dofs=dofs,
+        structural_damping=structural_damping,
+        x_alpha=x_alpha,
+        r_alpha2=r_alpha2,
+        r_delta2=r_delta2,
+    ).broadcast()
     points = jax.tree_util.tree_map(np.asarray, points)
-    devices = jax.devices()
+    devices = jax.local_devices()
     if devices[0].platform == "cpu":
         # Host "devices" share one intra-op thread pool, so sharding gains no
         # compute; and two of them calling jaxlib's batched LAPACK kernels at
@@ -148,36 +265,54 @@ def sweep(
         devices = devices[:1]
     n_dev = len(devices)
     chunk = -(-min(chunk_size, total) // n_dev) * n_dev
+    n_chunks = -(-total // chunk)
     # Auto axis: XLA propagates the batch sharding through the elementwise solve
     # (explicit sharding-in-types would demand annotations on every gather).
     mesh = jax.make_mesh(
         (n_dev,), ("points",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices
     )
     sharding = NamedSharding(mesh, PartitionSpec("points"))
-    outputs: list[list[np.ndarray]] = [[] for _ in range(5)]
+    store = None
+    if checkpoint is not None:
+        leaves = jax.tree_util.tree_leaves(points) + jax.tree_util.tree_leaves(lags)
+        fingerprint = _fingerprint(
+            dofs, *(np.asarray(leaf) for leaf in leaves), lags.name, float(vmax), options, chunk
+        )
+        store = _Checkpoint(checkpoint, fingerprint, n_chunks)
+    n_proc, me = jax.process_count(), jax.process_index()
+    mine = range(me, n_chunks, n_proc)
+    my_total = sum(min(chunk, total - j * chunk) for j in mine)
     report = _progress_bar if progress is True else (progress or None)
     start = time.perf_counter()
-    for lo in range(0, total, chunk):
+    done = 0
+    results: dict[int, list[np.ndarray]] = {}
+    for index in mine:
+        lo = index * chunk
         n = min(chunk, total - lo)
+        arrays = store.load(index) if store is not None else None
+        if arrays is None or any(a.shape != (n,) for a in arrays):
 
-        def take(field: np.ndarray, lo: int = lo, n: int = n) -> np.ndarray:
-            # Pad the last chunk with copies of its first point: one compilation.
-            part = field[lo : lo + n]
-            return np.concatenate([part, np.full(chunk - n, part[0])])
+            def take(field: np.ndarray, lo: int = lo, n: int = n) -> np.ndarray:
+                # Pad the last chunk with copies of its first point: one compilation.
+                part = field[lo : lo + n]
+                return np.concatenate([part, np.full(chunk - n, part[0])])
 
-        sections = jax.device_put(jax.tree_util.tree_map(take, points), sharding)
-        result = _solve_chunk_jit(sections, lags, vmax, options)
-        for store, array in zip(outputs, result, strict=True):
-            store.append(np.asarray(array)[:n])
+            sections = jax.device_put(jax.tree_util.tree_map(take, points), sharding)
+            solved = _solve_chunk_jit(sections, lags, vmax, options)
+            arrays = [np.asarray(array)[:n] for array in solved]
+            if store is not None:
+                store.save(index, arrays)
+        results[index] = arrays
+        done += n
         if report:
-            report(min(lo + chunk, total), total, start)
+            report(done, my_total, start)
+    if n_proc > 1:
+        columns = _gather(results, [min(chunk, total - j * chunk) for j in range(n_chunks)])
+    else:
+        columns = [np.concatenate([results[j][f] for j in range(n_chunks)]) for f in range(5)]
     keep = tuple(
         i for i, (name, v) in enumerate(values.items()) if v.size > 1 or name in ("wz", "wd")
     )
     squeezed = tuple(s for i, s in enumerate(shape) if i in keep)
-
-    def arrange(store: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate(store).reshape(shape).reshape(squeezed)
-
-    speed, frequency, kind, status, divergence = (arrange(s) for s in outputs)
+    speed, frequency, kind, status, divergence = (c.reshape(squeezed) for c in columns)
     return SweepResult(values, speed, frequency, kind, status, divergence)

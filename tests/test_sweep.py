@@ -1,4 +1,4 @@
-"""Sweeps: equal to single solves, identical when sharded over two devices, CLI errors."""
+"""Sweeps: equal to single solves; identical over two devices, two processes, or resumed."""
 
 from __future__ import annotations
 
@@ -88,6 +88,9 @@ def test_sweep_command_writes_npz(tmp_path, capsys):
         (["--kappa", "-1"], "--kappa: kappa"),
         (["--wd", "0:1:3"], "--wd: camber_frequency_ratio"),
         (["--vmax", "-1"], "--vmax"),
+        (["--coordinator", "localhost"], "go together"),
+        (["--coordinator", "h:0", "--num-processes", "2", "--process-id", "0"], "HOST:PORT"),
+        (["--coordinator", "h:1", "--num-processes", "2", "--process-id", "2"], "[0, 1]"),
     ],
 )
 def test_sweep_bad_input(tmp_path, capsys, args, needle):
@@ -137,3 +140,136 @@ def test_one_wz_keeps_the_iz_id_shape():
         for i_d, w in enumerate(wd):
             one = jf.flutter_speed(jf.thin_plate_section(0.0, kappa, 1.0, w), jf.FIT8)
             assert cube.speed[ik, 0, i_d] == pytest.approx(float(one.speed), rel=1e-12)
+
+
+def test_four_axis_sweep_command(tmp_path, capsys):
+    """Ranges of a and kappa as well: [ia, ik, iz, id], each point the single-section solve."""
+    out = tmp_path / "cube.npz"
+    args = ["--a=-0.2:0.2:2", "--kappa", "0.1:0.2:2", "--wz", "1", "--wd", "0.5:1:2"]
+    assert main(["sweep", *args, "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["shape"] == [2, 2, 1, 2] and summary["points"] == 8
+    data = np.load(out)
+    one = jf.flutter_speed(jf.thin_plate_section(0.2, 0.1, 1.0, 1.0), jf.FIT8)
+    assert data["speed"][1, 0, 0, 1] == pytest.approx(float(one.speed), rel=1e-12)
+    assert not os.path.exists(f"{out}.chunks")  # the checkpoint goes once the npz is written
+
+
+class _Interrupt(Exception):
+    pass
+
+
+def test_interrupted_sweep_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    """A sweep stopped after two chunks leaves them in the checkpoint folder; the rerun
+    solves only the rest and gives the uninterrupted result exactly. Other inputs are
+    refused rather than mixed with the stored chunks."""
+    import jaxflutter.sweep as sweep_module
+
+    folder = tmp_path / "chunks"
+    grid = dict(wz=WZ, wd=WD, chunk_size=3)  # 12 points, 4 chunks
+
+    def stop_after_two(done, total, start):
+        if done >= 6:
+            raise _Interrupt
+
+    with pytest.raises(_Interrupt):
+        sweep(**grid, checkpoint=folder, progress=stop_after_two)
+    assert len(list(folder.glob("chunk-*.npz"))) == 2
+    solved = []
+    real = sweep_module._solve_chunk_jit
+    monkeypatch.setattr(
+        sweep_module, "_solve_chunk_jit", lambda *a, **k: solved.append(1) or real(*a, **k)
+    )
+    resumed = sweep(**grid, checkpoint=folder)
+    assert len(solved) == 2
+    whole = sweep(**grid)
+    for name in ("kind", "status"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(whole, name))
+    for name in ("speed", "frequency", "divergence_speed"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(whole, name))
+    with pytest.raises(ValueError, match="different sweep"):
+        sweep(**grid, vmax=4.0, checkpoint=folder)
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _command(*args: str) -> list[str]:
+    return [sys.executable, "-m", "jaxflutter", "sweep", *args]
+
+
+@pytest.mark.slow
+def test_two_processes_equal_one_process(tmp_path):
+    """``--coordinator/--num-processes/--process-id``: two processes on 127.0.0.1 (gloo over
+    TCP) share the chunks; process 0 writes the npz, equal to the one-process sweep bit for
+    bit (the chunks, so the compiled program per point, do not depend on the split)."""
+    out = tmp_path / "two.npz"
+    grid = ["--wz", "0.3:2:6", "--wd", "0.1:2.8:7", "--chunk", "8"]  # 42 points, 6 chunks
+    address = f"127.0.0.1:{_free_port()}"
+    procs = [
+        subprocess.Popen(
+            _command(*grid, "--out", str(out), "--coordinator", address)
+            + ["--num-processes", "2", "--process-id", str(i)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for i in range(2)
+    ]
+    for proc in procs:
+        stdout, stderr = proc.communicate(timeout=300)
+        assert proc.returncode == 0, stderr[-2000:]
+    data = np.load(out)
+    single = sweep(wz=np.linspace(0.3, 2, 6), wd=np.linspace(0.1, 2.8, 7), chunk_size=8)
+    for name in ("kind", "status"):
+        np.testing.assert_array_equal(data[name], getattr(single, name))
+    np.testing.assert_allclose(data["speed"], single.speed, rtol=1e-12)
+    np.testing.assert_array_equal(data["speed"], single.speed)
+    assert not os.path.exists(f"{out}.chunks")
+
+
+@pytest.mark.slow
+def test_killed_sweep_command_resumes(tmp_path, monkeypatch, capsys):
+    """SIGKILL a running ``jaxflutter sweep`` once it has checkpointed a few chunks; the same
+    command run again solves only the missing chunks and writes the uninterrupted result."""
+    import signal
+    import time
+
+    import jaxflutter.sweep as sweep_module
+
+    out = tmp_path / "surface.npz"
+    folder = tmp_path / "surface.npz.chunks"
+    grid = ["--wz", "0.3:2:200", "--wd", "0.1:2.8:250", "--chunk", "512"]  # 98 chunks
+    proc = subprocess.Popen(
+        _command(*grid, "--out", str(out)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    deadline = time.monotonic() + 300
+    while len(list(folder.glob("chunk-*.npz"))) < 3 and time.monotonic() < deadline:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists()
+    stored = len(list(folder.glob("chunk-*.npz")))
+    assert 3 <= stored < 98
+    solved = []
+    real = sweep_module._solve_chunk_jit
+    monkeypatch.setattr(
+        sweep_module, "_solve_chunk_jit", lambda *a, **k: solved.append(1) or real(*a, **k)
+    )
+    code = main(["sweep", *grid, "--out", str(out)])
+    assert len(solved) == 98 - stored
+    monkeypatch.setattr(sweep_module, "_solve_chunk_jit", real)
+    whole = sweep(wz=np.linspace(0.3, 2, 200), wd=np.linspace(0.1, 2.8, 250), chunk_size=512)
+    from jaxflutter.cli.sweep import OK_STATUS
+
+    assert code == (0 if np.isin(whole.status, OK_STATUS).all() else 1)  # 1: a point flagged
+    data = np.load(out)
+    for name in ("kind", "status", "speed", "frequency", "divergence_speed"):
+        np.testing.assert_array_equal(data[name], getattr(whole, name))
+    assert not folder.exists()

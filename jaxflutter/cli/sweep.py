@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 
 import numpy as np
 
@@ -15,6 +17,7 @@ from ._common import (
     lags_from_name,
     name_option,
     positive_speed,
+    print_json,
 )
 
 #: grid points at most: the host holds every point's section (about 150 bytes a point).
@@ -45,23 +48,108 @@ def parse_axis(option: str, text: str) -> np.ndarray:
 
 def register(sub) -> None:
     p = sub.add_parser("sweep", help="onset-speed surface over (wd, wz) [, a, kappa] grids")
-    p.add_argument("--dofs", default="plunge,pitch,camber", help="active dofs")
-    p.add_argument("--a", default="0", help="elastic axis: value or start:stop:count")
-    p.add_argument("--kappa", default="0.2", help="inverse mass ratio: value or start:stop:count")
-    p.add_argument("--wz", default="1", help="omega_zeta/omega_alpha: value or start:stop:count")
-    p.add_argument("--wd", default="1", help="omega_delta/omega_alpha: value or start:stop:count")
-    p.add_argument("--gs", type=finite_float, default=0.0, help="structural damping g_s")
+    p.add_argument(
+        "--dofs", default="plunge,pitch,camber", help="active dofs (default plunge,pitch,camber)"
+    )
+    p.add_argument(
+        "--a",
+        default="0",
+        help="elastic axis: value or start:stop:count (default 0; negative start: --a=-0.4:0.4:9)",
+    )
+    p.add_argument(
+        "--kappa", default="0.2", help="inverse mass ratio: value or start:stop:count (default 0.2)"
+    )
+    p.add_argument(
+        "--wz", default="1", help="omega_zeta/omega_alpha: value or start:stop:count (default 1)"
+    )
+    p.add_argument(
+        "--wd", default="1", help="omega_delta/omega_alpha: value or start:stop:count (default 1)"
+    )
+    p.add_argument(
+        "--xa", type=finite_float, default=None, help="static unbalance x_alpha (default -a)"
+    )
+    p.add_argument("--ra2", type=finite_float, default=None, help="r_alpha^2 (default 1/3 + a^2)")
+    p.add_argument("--rd2", type=finite_float, default=None, help="r_delta^2 (default 4/45)")
+    p.add_argument(
+        "--gs", type=finite_float, default=0.0, help="structural damping g_s, in [0, 1) (default 0)"
+    )
     add_aero_option(p, choices=("fit", "jones", "quasi-steady"))
-    p.add_argument("--vmax", type=finite_float, default=5.0, help="upper speed, V/(b omega_alpha)")
-    p.add_argument("--chunk", type=int, default=2048, help="points per compiled call")
+    p.add_argument(
+        "--vmax", type=finite_float, default=5.0, help="upper speed, V/(b omega_alpha) (default 5)"
+    )
+    p.add_argument(
+        "--chunk", type=int, default=2048, help="points per compiled call (default 2048)"
+    )
     p.add_argument("--out", required=True, metavar="NPZ", help="write the results (.npz) here")
     p.add_argument("--plot", metavar="PNG", help="draw the (wd, wz) surface")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="discard the chunks an interrupted run left in NPZ.chunks (default: resume)",
+    )
+    group = p.add_argument_group(
+        "several processes (jax.distributed; detected without flags under SLURM or Open MPI)"
+    )
+    group.add_argument("--coordinator", metavar="HOST:PORT", help="process 0's address")
+    group.add_argument("--num-processes", type=int, metavar="P", help="number of processes")
+    group.add_argument("--process-id", type=int, metavar="I", help="this process, 0 .. P-1")
     p.set_defaults(run=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..sweep import sweep
+def checkpoint_folder(out: str) -> str:
+    """Where a sweep writing ``out`` keeps its finished chunks until it completes."""
+    return f"{out}.chunks"
 
+
+def cluster_environment() -> str | None:
+    """The launcher whose environment ``jax.distributed.initialize()`` reads, if any.
+
+    SLURM (``srun`` with more than one task) and Open MPI (``mpirun``); the
+    variables are those JAX's own cluster detection requires.
+    """
+    env = os.environ
+    slurm = ("SLURM_JOB_ID", "SLURM_STEP_NODELIST", "SLURM_NTASKS", "SLURM_PROCID", "SLURM_LOCALID")
+    if all(name in env for name in slurm) and env["SLURM_NTASKS"].strip() not in ("", "1"):
+        return "slurm"
+    if "OMPI_MCA_orte_hnp_uri" in env and env.get("OMPI_COMM_WORLD_SIZE", "1") != "1":
+        return "ompi"
+    return None
+
+
+def distributed_options(args: argparse.Namespace) -> dict | None:
+    """``jax.distributed.initialize`` arguments (``{}``: detect them; None: one process)."""
+    given = {
+        "--coordinator": args.coordinator,
+        "--num-processes": args.num_processes,
+        "--process-id": args.process_id,
+    }
+    if all(v is None for v in given.values()):
+        return {} if cluster_environment() else None
+    missing = [name for name, v in given.items() if v is None]
+    if missing:
+        raise ValueError(
+            f"{', '.join(missing)}: --coordinator, --num-processes and --process-id go together"
+        )
+    host, _, port = args.coordinator.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(
+            f"--coordinator must be HOST:PORT (port 1-65535), got {args.coordinator!r}"
+        )
+    if args.num_processes < 1:
+        raise ValueError(f"--num-processes must be >= 1, got {args.num_processes}")
+    if not 0 <= args.process_id < args.num_processes:
+        raise ValueError(
+            f"--process-id must be in [0, {args.num_processes - 1}], got {args.process_id}"
+        )
+    return {
+        "coordinator_address": args.coordinator,
+        "num_processes": args.num_processes,
+        "process_id": args.process_id,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
     # Every option checked before the sweep, which may run for hours.
     axes = {
         name: parse_axis(f"--{name}", getattr(args, name)) for name in ("a", "kappa", "wz", "wd")
@@ -81,30 +169,81 @@ def run(args: argparse.Namespace) -> int:
         if ranges != {"wz", "wd"}:
             raise ValueError("--plot needs exactly --wz and --wd as ranges (a 2-D surface)")
         check_output("--plot", args.plot)
+    distributed = distributed_options(args)
+
+    import jax
+
+    if distributed is not None:
+        # Before anything touches a device: the runtime must know its peers first.
+        jax.distributed.initialize(**distributed)
+    first = jax.process_index() == 0
+    folder = checkpoint_folder(args.out)
+    if args.restart and first and os.path.isdir(folder):
+        shutil.rmtree(folder)
+    if distributed is not None:
+        from jax.experimental import multihost_utils
+
+        multihost_utils.sync_global_devices("jaxflutter sweep: checkpoint folder ready")
+
+    from ..sweep import sweep
+
     try:
         result = sweep(
             args.dofs,
             **axes,
             structural_damping=args.gs,
+            x_alpha=args.xa,
+            r_alpha2=args.ra2,
+            r_delta2=args.rd2,
             lags=lags_from_name(args.aero),
             vmax=vmax,
             chunk_size=args.chunk,
+            checkpoint=folder,
             progress=True,
         )
     except ValueError as err:  # the library names its parameters; the user typed options
         raise name_option(err, SWEEP_OPTIONS) from None
-    result.save(args.out)
-    kinds = np.bincount(result.kind.ravel(), minlength=3)
-    print(
-        f"{result.speed.size} points: {kinds[1]} flutter, {kinds[2]} divergence, "
-        f"{kinds[0]} stable below V* = {vmax:g}; wrote {args.out}"
-    )
     bad = int(np.count_nonzero(~np.isin(result.status, OK_STATUS)))
-    if bad:
-        print(f"warning: {bad} points have no reliable onset (their status is in the npz)")
+    if first:
+        result.save(args.out)
+        shutil.rmtree(folder, ignore_errors=True)
+        report(args, result, vmax, bad)
+    if distributed is not None:
+        jax.distributed.shutdown()
+    return 1 if bad else 0
+
+
+def report(args: argparse.Namespace, result, vmax: float, bad: int) -> None:
+    """The one-line summary (or JSON object), and the plot."""
+    kinds = np.bincount(result.kind.ravel(), minlength=3)
+    if args.json:
+        print_json(
+            {
+                "points": int(result.speed.size),
+                "shape": list(result.speed.shape),
+                "axes": {name: v.tolist() for name, v in result.axes.items() if v.size > 1},
+                "flutter": int(kinds[1]),
+                "divergence": int(kinds[2]),
+                "stable": int(kinds[0]),
+                "unreliable": bad,
+                "vmax": vmax,
+                "aero": args.aero,
+                "speed_range": _finite_range(result.speed),
+                "speed_unit": "V/(b omega_alpha)",
+                "out": args.out,
+            }
+        )
+    else:
+        print(
+            f"{result.speed.size} points: {kinds[1]} flutter, {kinds[2]} divergence, "
+            f"{kinds[0]} stable below V* = {vmax:g}; wrote {args.out}"
+        )
+        if bad:
+            print(f"warning: {bad} points have no reliable onset (their status is in the npz)")
     if args.plot:
         from ..plotting import plot_surface
 
+        axes = result.axes
         plot_surface(
             axes["wd"],
             axes["wz"],
@@ -114,5 +253,10 @@ def run(args: argparse.Namespace) -> int:
             title=f"{args.dofs}: a = {axes['a'][0]:g}, kappa = {axes['kappa'][0]:g} "
             f"({args.aero} wake)",
         )
-        print(f"wrote {args.plot}")
-    return 1 if bad else 0
+        if not args.json:
+            print(f"wrote {args.plot}")
+
+
+def _finite_range(speed: np.ndarray) -> list[float] | None:
+    finite = speed[np.isfinite(speed)]
+    return [float(finite.min()), float(finite.max())] if finite.size else None
