@@ -520,3 +520,84 @@ def test_help_texts_are_plain(capsys):
         assert "``" not in text, command
         if "--plot" in text:
             assert "--plot PNG" in text, command
+
+
+def _upward_zero(rows, mode):
+    """The speed at which a mode's g first rises through 0 in CSV rows (linear interpolation)."""
+    mine = sorted(
+        (float(r["speed"]), float(r["damping_g"]))
+        for r in rows
+        if r["mode"] == mode and r["damping_g"] and r["converged"] == "true"
+    )
+    for (u0, g0), (u1, g1) in zip(mine, mine[1:], strict=False):
+        if g0 <= 0.0 < g1:
+            return u0 - g0 * (u1 - u0) / (g1 - g0)
+    return None
+
+
+@pytest.mark.parametrize("command", [["vg"], ["flutter", "--method", "pk", "--aero", "exact"]])
+def test_csv_curves_cross_at_the_closed_form_camber_flutter_speed(capsys, tmp_path, command):
+    """Camber alone, exact C(k): the V-g and the p-k curves written by --csv have g rising
+    through 0 at Eq. (16)-(18)'s V_F* (SciPy's C(k)); p-k's g is 2 Re p / Im p per row."""
+    import csv
+
+    path = tmp_path / "curves.csv"
+    code, out, _ = run_cli(capsys, *command, *CAMBER, "--vmax", "1", "--csv", str(path), "--json")
+    assert code == 0
+    summary = json.loads(out)
+    assert "g > 0 unstable" in summary["damping_convention"] and summary["csv"] == str(path)
+    rows = list(csv.DictReader(path.open()))
+    assert set(rows[0]) == {
+        "method",
+        "mode",
+        "speed",
+        "damping_g",
+        "frequency",
+        "reduced_frequency",
+        "growth_rate",
+        "converged",
+    }
+    _, _, v_flutter = camber_alone_reference(0.2)
+    crossing = _upward_zero(rows, "camber")
+    # the rows are a grid: linear interpolation between them, so 1e-3 rather than 1e-8
+    assert crossing == pytest.approx(v_flutter, rel=1e-3)
+    if command[0] == "flutter":
+        for r in rows:
+            if r["growth_rate"]:
+                g = 2 * float(r["growth_rate"]) / float(r["frequency"])
+                assert float(r["damping_g"]) == pytest.approx(g, rel=1e-9, abs=1e-15)
+
+
+def test_summary_tables_per_mode(capsys):
+    """--summary: a table per mode, rows at about vmax (1..N)/N, the damping convention."""
+    args = ["--kappa", "0.2", "--wz", "1", "--wd", "0.1", "--vmax", "1", "--summary"]
+    code, out, _ = run_cli(capsys, "vg", *args, "--summary-rows", "4")
+    assert code == 0
+    lines = out.splitlines()
+    assert "flutter summary (V-g / k method)" in lines
+    assert [line for line in lines if line.startswith("mode ")] == [
+        "mode plunge",
+        "mode pitch",
+        "mode camber",
+    ]
+    start = lines.index("mode pitch") + 2
+    speeds = [float(line.split()[2]) for line in lines[start : start + 4]]
+    np.testing.assert_allclose(speeds, [0.25, 0.5, 0.75, 1.0], atol=0.02)
+    code, out, _ = run_cli(capsys, "flutter", *args, "--json")
+    data = json.loads(out)
+    assert data["summary"]["method"] == "pk" and "2 Re(p)/Im(p)" in data["damping_convention"]
+    assert {r["mode"] for r in data["summary"]["rows"]} == {"plunge", "pitch", "camber"}
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--summary-rows", "1"], "--summary-rows must be >= 2"),
+        (["--csv", "curves.txt"], "--csv"),
+        (["--design", DESIGN, "--summary"], "not available with --design"),
+    ],
+)
+def test_table_options_bad_input(capsys, args, needle):
+    base = [] if "--design" in args else ["--kappa", "0.2", "--wz", "1", "--wd", "0.1"]
+    code, _, err = run_cli(capsys, "flutter", *base, *args)
+    assert code == 2 and needle in err and err.count("\n") == 1

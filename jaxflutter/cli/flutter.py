@@ -26,6 +26,7 @@ from .design_support import (
     print_design_report,
     reject_section_options,
 )
+from .tables import DAMPING_CONVENTION, add_table_options, check_table_options, mode_curves
 
 METHODS = ("statespace", "vg", "pk")
 
@@ -48,6 +49,7 @@ def register(sub) -> None:
         "--design, default 100)",
     )
     p.add_argument("--plot", metavar="PNG", help="draw the root locus (state space) to PNG")
+    add_table_options(p)
     add_design_option(p)
     p.set_defaults(run=run)
 
@@ -64,8 +66,11 @@ def solve(section, method: str, aero: str, vmax: float):
 
 def run(args: argparse.Namespace) -> int:
     check_output("--plot", args.plot)  # before the solve, not after it
+    check_table_options(args)
     if args.design:
         reject_section_options(args)
+        if args.summary or args.csv:
+            raise ValueError("--summary, --csv: not available with --design (give the section)")
         out = flutter_from_design(
             args.design, args.aero, 100.0 if args.vmax is None else args.vmax, args.method
         )
@@ -117,7 +122,9 @@ def run(args: argparse.Namespace) -> int:
         "aero": args.aero,
         "vmax": vmax,
         "dofs": list(section.dofs),
+        "damping_convention": DAMPING_CONVENTION[args.method],
     }
+    tables = mode_curves(args, section, args.method, args.aero, vmax, out)
     if args.json:
         print_json(out)
         return 0 if status in ("converged", "no_crossing", "unstable_from_rest") else 1
@@ -144,7 +151,12 @@ def run(args: argparse.Namespace) -> int:
     for iv in intervals:
         rec = "vmax" if iv["recovery"] is None else f"{iv['recovery']:.4f}"
         print(f"unstable {iv['onset']:.4f} .. {rec} ({iv['kind']}, {iv['dominant_dof']})")
+    print(f"damping: {out['damping_convention']}")
     print(f"status: {status}")
+    if tables:
+        print(tables)
     if args.plot:
         print(f"wrote {args.plot}")
+    if args.csv:
+        print(f"wrote {args.csv}")
     return 0 if status in ("converged", "no_crossing", "unstable_from_rest") else 1

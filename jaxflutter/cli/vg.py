@@ -36,6 +36,7 @@ from ._common import (
     print_json,
     section_from_args,
 )
+from .tables import DAMPING_CONVENTION, add_table_options, check_table_options, mode_curves
 
 AERO = ("exact", "fit", "jones", "quasi-steady")
 
@@ -67,6 +68,7 @@ def register(subparsers: Any) -> None:
         help="also analyse this dof subset of the same section (e.g. plunge,pitch), drawn dashed",
     )
     p.add_argument("--plot", metavar="PNG", help="write the V-g / V-omega plot here")
+    add_table_options(p)
     p.set_defaults(run=run)
 
 
@@ -209,6 +211,7 @@ def run(args: argparse.Namespace) -> int:
     positive_speed("--vmax", args.vmax)
     wake_from_name(args.aero)  # reject unavailable models before any work
     check_output("--plot", args.plot)
+    check_table_options(args)
     c_section = None
     if args.compare is not None:
         try:
@@ -223,7 +226,8 @@ def run(args: argparse.Namespace) -> int:
 
     analysis = _analyse(section, args.aero, args.vmax)
     out = _summary(section, analysis, args.vmax)
-    out.update(aero=args.aero, vmax=args.vmax)
+    out.update(aero=args.aero, vmax=args.vmax, damping_convention=DAMPING_CONVENTION["vg"])
+    tables = mode_curves(args, section, "vg", args.aero, args.vmax, out, curves=analysis.curves)
 
     compare = None
     if c_section is not None:
@@ -256,8 +260,13 @@ def run(args: argparse.Namespace) -> int:
         f"{args.vmax:g}",
         out,
     )
+    print(f"damping: {out['damping_convention']}")
     if compare is not None:
         _print_summary(f"comparison system {' + '.join(compare[0].dofs)}:", out["compare"])
+    if tables:
+        print(tables)
     if args.plot:
         print(f"wrote {args.plot}")
+    if args.csv:
+        print(f"wrote {args.csv}")
     return 0 if ok else 1
