@@ -1099,6 +1099,100 @@ def _routh_bisect(chi: Array, lo: Array, hi: Array, lo_stable: Array, tol: float
     return 0.5 * (lo + hi)
 
 
+class IntervalArrays(NamedTuple):
+    """Fixed-shape stability transitions of one section (the compiled part of
+    :func:`unstable_intervals`); entry ``i`` is between the ``i``-th and next sample.
+
+    Attributes:
+        end: the transition speed, bisected on the Routh test (where ``change``).
+        change: whether stability changes there.
+        onset: whether it changes from stable to unstable (a recovery otherwise).
+        frequency: ``|Im lambda|`` of the critical eigenvalue at each onset.
+        dominant: index of the dof of largest modulus in the critical mode.
+        frequency_scale: the lowest uncoupled structural frequency (scalar).
+    """
+
+    end: Float[Array, " m"]
+    change: Array
+    onset: Array
+    frequency: Float[Array, " m"]
+    dominant: Int[Array, " m"]
+    frequency_scale: Float[Array, ""]
+
+
+def interval_arrays(
+    section: Section,
+    lags: LagApproximation,
+    vmax: ArrayLike,
+    n_grid: int = 400,
+    growth_tolerance: float = DEFAULT_OPTIONS.growth_tolerance,
+) -> IntervalArrays:
+    """Every stability transition in ``(0, vmax]``, in fixed-shape arrays (jittable).
+
+    The Routh test runs on the :func:`screening_grid`; every cell of the grid is
+    searched for a hump narrower than a step and the hits kept in the cells
+    the Hurwitz margin marks as dips (as the onset solve does for its lowest few);
+    the samples in speed order give the transitions, each bisected to round-off.
+    ``n_grid`` and ``growth_tolerance`` are static.
+    """
+    tol = float(growth_tolerance)
+    coefficients = state_matrix_coefficients(section, lags)
+    poles = jnp.asarray(lags.poles)
+    chi = characteristic_polynomial(coefficients, section.n_dof, poles)
+    options = DEFAULT_OPTIONS._replace(n_grid=n_grid)
+    grid = screening_grid(vmax, divergence_speeds(section), options)
+    n_lag = poles.shape[0]
+    stable, margin, slope = hurwitz_screen(chi, grid, tol, n_lag, True)
+    hits = _search_dips(chi, grid[:-1], grid[1:], tol, n_lag, 40)
+    hits = jnp.where(_dips(grid, stable, margin, slope), hits, jnp.inf)
+    # Samples in speed order with their stability; U = 0 counts as stable (the
+    # structure alone is stable or neutral), so an onset below the grid is found.
+    # A hit is unstable; cells without one (inf) sort to the end and are ignored.
+    speeds = jnp.concatenate([jnp.zeros(1), grid, hits])
+    states = jnp.concatenate([jnp.ones(1, bool), stable, jnp.zeros(hits.shape, bool)])
+    order = jnp.argsort(speeds, stable=True)
+    speeds, states = speeds[order], states[order]
+    change = (states[:-1] != states[1:]) & jnp.isfinite(speeds[1:])
+    hi = jnp.where(change, speeds[1:], speeds[:-1])
+    ends = _routh_bisect(chi, speeds[:-1], hi, states[:-1], tol)
+    onset = change & states[:-1]
+    at = jnp.where(onset, ends, jnp.asarray(vmax, float))
+    lam, modes = jax.vmap(lambda u: critical_eigenvalue(section, u, lags))(at)
+    return IntervalArrays(
+        ends,
+        change,
+        onset,
+        jnp.abs(jnp.imag(lam)),
+        jnp.argmax(jnp.abs(modes), axis=-1),
+        jnp.min(uncoupled_frequencies(section)),
+    )
+
+
+_interval_arrays_jit = jax.jit(interval_arrays, static_argnames=("n_grid", "growth_tolerance"))
+
+
+def intervals_from_arrays(section: Section, arrays: IntervalArrays) -> list[UnstableInterval]:
+    """The :class:`UnstableInterval` list of :func:`interval_arrays`' output (host side)."""
+    end, change, onset = (np.asarray(x) for x in (arrays.end, arrays.change, arrays.onset))
+    frequency, dominant = np.asarray(arrays.frequency), np.asarray(arrays.dominant)
+    scale = float(arrays.frequency_scale)
+    recoveries = list(end[change & ~onset])
+    intervals = []
+    for i in np.flatnonzero(change & onset):
+        recovery = next((r for r in recoveries if r > end[i]), None)
+        flutter = frequency[i] > DEFAULT_OPTIONS.frequency_tolerance * scale
+        intervals.append(
+            UnstableInterval(
+                float(end[i]),
+                None if recovery is None else float(recovery),
+                "flutter" if flutter else "divergence",
+                float(frequency[i]) if flutter else 0.0,
+                section.dofs[int(dominant[i])],
+            )
+        )
+    return intervals
+
+
 def unstable_intervals(
     section: Section,
     lags: LagApproximation,
@@ -1115,56 +1209,11 @@ def unstable_intervals(
     followed down for a hump narrower than a grid step (as the onset solve
     does for its lowest few). Each end is then bisected on the Routh test to
     round-off, so both ends are exact to about ``1e-15`` relative. For reports
-    and plots (concrete Python values, not differentiable).
+    and plots (concrete Python values, not differentiable); one compiled
+    program per dof set and wake (:func:`interval_arrays`).
     """
     _check_inputs(section, vmax)
-    tol = float(growth_tolerance)
-    coefficients = jax.jit(state_matrix_coefficients)(section, lags)
-    poles = jnp.asarray(lags.poles)
-    chi = jax.jit(characteristic_polynomial, static_argnums=1)(coefficients, section.n_dof, poles)
-    options = DEFAULT_OPTIONS._replace(n_grid=n_grid)
-    static_divergence = jax.jit(divergence_speeds)(section)
-    grid = jax.jit(screening_grid, static_argnums=2)(vmax, static_divergence, options)
-    n_lag = poles.shape[0]
-    screen = jax.jit(hurwitz_screen, static_argnums=(2, 3, 4))
-    stable, margin, slope = screen(chi, grid, tol, n_lag, True)
-    stable, grid = np.asarray(stable), np.asarray(grid)
-    cells = np.flatnonzero(np.asarray(_dips(jnp.asarray(grid), stable, margin, slope)))
-    search = jax.jit(_search_dips, static_argnums=(3, 4, 5))
-    hits = np.asarray(search(chi, grid[cells], grid[cells + 1], tol, n_lag, 40))
-    # Samples in speed order with their stability; U = 0 counts as stable (the
-    # structure alone is stable or neutral), so an onset below the grid is found.
-    speeds = np.concatenate([[0.0], grid, hits[np.isfinite(hits)]])
-    states = np.concatenate([[True], stable, np.zeros(np.isfinite(hits).sum(), bool)])
-    order = np.argsort(speeds, kind="stable")
-    speeds, states = speeds[order], states[order]
-    change = np.flatnonzero(states[:-1] != states[1:])
-    ends = np.asarray(
-        _routh_bisect(
-            chi,
-            jnp.asarray(speeds[change]),
-            jnp.asarray(speeds[change + 1]),
-            jnp.asarray(states[change]),
-            tol,
-        )
+    arrays = _interval_arrays_jit(
+        section, lags, vmax, n_grid=n_grid, growth_tolerance=float(growth_tolerance)
     )
-    onsets = ends[states[change]]
-    recoveries = list(ends[~states[change]])
-    frequency_scale = float(jnp.min(uncoupled_frequencies(section)))
-    intervals = []
-    for onset in onsets:
-        recovery = next((r for r in recoveries if r > onset), None)
-        lam, mode = critical_eigenvalue(section, float(onset), lags)
-        frequency = abs(float(jnp.imag(lam)))
-        flutter = frequency > DEFAULT_OPTIONS.frequency_tolerance * frequency_scale
-        dominant = section.dofs[int(np.argmax(np.abs(np.asarray(mode))))]
-        intervals.append(
-            UnstableInterval(
-                float(onset),
-                None if recovery is None else float(recovery),
-                "flutter" if flutter else "divergence",
-                frequency if flutter else 0.0,
-                dominant,
-            )
-        )
-    return intervals
+    return intervals_from_arrays(section, arrays)

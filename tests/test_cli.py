@@ -199,13 +199,14 @@ def test_flutter_json_with_a_nan_mode_shape(capsys, monkeypatch):
     """A V-g or p-k divergence onset has a NaN eigenvector: it once failed the encoder."""
     from jaxflutter.cli import flutter as cli_flutter
 
-    real = cli_flutter.solve
+    real = cli_flutter.report_arrays
 
     def nan_mode(*args):
-        r = real(*args)
-        return r._replace(eigenvector=r.eigenvector * np.nan, reduced_frequency=np.nan)
+        r, divergence, transitions = real(*args)
+        r = r._replace(eigenvector=r.eigenvector * np.nan, reduced_frequency=np.nan)
+        return r, divergence, transitions
 
-    monkeypatch.setattr(cli_flutter, "solve", nan_mode)
+    monkeypatch.setattr(cli_flutter, "report_arrays", nan_mode)
     code, out, err = run_cli(
         capsys, "flutter", "--dofs", "camber", "--kappa", "0.2", "--wd", "1", "--json"
     )
@@ -601,3 +602,41 @@ def test_table_options_bad_input(capsys, args, needle):
     base = [] if "--design" in args else ["--kappa", "0.2", "--wz", "1", "--wd", "0.1"]
     code, _, err = run_cli(capsys, "flutter", *base, *args)
     assert code == 2 and needle in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_flutter_command_stores_its_program_once(tmp_path):
+    """``flutter`` stores its traced program (jax.export) on the first run and loads it on
+    the next (same signature: another --vmax and --kappa); the loaded program gives the
+    library's flutter_speed. A different dof set is a different program. Subprocesses:
+    the store is per cache folder."""
+    import os
+
+    import jaxflutter as jf
+
+    env = dict(os.environ, JAXFLUTTER_CACHE_DIR=str(tmp_path / "cache"))
+
+    def run(*args):
+        proc = subprocess.run(
+            [sys.executable, "-m", "jaxflutter", "flutter", *args, "--json"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        return json.loads(proc.stdout)
+
+    def programs():
+        return sorted(p.name for p in (tmp_path / "cache" / "programs").glob("*.bin"))
+
+    run("--kappa", "0.2", "--wz", "1", "--wd", "0.1")
+    first = programs()
+    assert len(first) == 1 and first[0].startswith("flutter-")
+    loaded = run("--kappa", "0.1", "--wz", "1", "--wd", "0.1", "--vmax", "4")
+    assert programs() == first
+    direct = jf.flutter_speed(jf.thin_plate_section(0.0, 0.1, 1.0, 0.1), jf.FIT8, 4.0)
+    assert loaded["speed"] == pytest.approx(float(direct.speed), rel=1e-12)
+    assert loaded["kind"] == jf.Kind(direct.kind).name.lower()
+    run("--dofs", "plunge,pitch", "--kappa", "0.2", "--wz", "0.5")
+    assert len(programs()) == 2

@@ -7,7 +7,15 @@ import argparse
 import numpy as np
 
 from ..divergence import divergence_speed
-from ..flutter import Kind, Status, flutter_speed, unstable_intervals
+from ..flutter import (
+    FlutterResult,
+    IntervalArrays,
+    Kind,
+    Status,
+    flutter_speed,
+    interval_arrays,
+    intervals_from_arrays,
+)
 from ._common import (
     add_aero_option,
     add_section_options,
@@ -64,6 +72,27 @@ def solve(section, method: str, aero: str, vmax: float):
     return (vg.vg_flutter if method == "vg" else pk.pk_flutter)(section, wake, vmax)
 
 
+def report_arrays(section, method: str, aero: str, vmax: float):
+    """The command's whole computation, one stored program per dof set, method and wake:
+    the onset (``solve``), the divergence speed and the stability transitions."""
+    import jax
+
+    from .programs import stored_call
+
+    interval_lags = lags_from_name("fit" if aero == "exact" else aero)
+    leaves, treedef = jax.tree_util.tree_flatten((section, vmax))
+
+    def compute(*leaves):
+        section, vmax = jax.tree_util.tree_unflatten(treedef, leaves)
+        result = solve(section, method, aero, vmax)
+        intervals = interval_arrays(section, interval_lags, vmax)
+        return (*result, divergence_speed(section), *intervals)
+
+    out = stored_call("flutter", compute, leaves, (str(treedef), method, aero))
+    n = len(FlutterResult._fields)
+    return FlutterResult(*out[:n]), out[n], IntervalArrays(*out[n + 1 :])
+
+
 def run(args: argparse.Namespace) -> int:
     check_output("--plot", args.plot)  # before the solve, not after it
     check_table_options(args)
@@ -83,8 +112,8 @@ def run(args: argparse.Namespace) -> int:
     vmax = positive_speed("--vmax", 5.0 if args.vmax is None else args.vmax)
     if args.method == "statespace" and args.aero == "exact":
         raise ValueError("--aero exact needs --method vg or pk (the state space uses lag fits)")
-    result = solve(section, args.method, args.aero, vmax)
-    divergence = finite_or_none(divergence_speed(section))
+    result, divergence, transitions = report_arrays(section, args.method, args.aero, vmax)
+    divergence = finite_or_none(divergence)
     kind = Kind(int(result.kind)).name.lower()
     status = Status(int(result.status)).name.lower()
     eigenvector = None
@@ -103,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             "frequency": iv.frequency,
             "dominant_dof": iv.dominant_dof,
         }
-        for iv in unstable_intervals(section, interval_lags, vmax)
+        for iv in intervals_from_arrays(section, transitions)
     ]
     if args.plot:
         from ..plotting import plot_root_locus
