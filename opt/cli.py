@@ -9,7 +9,6 @@ Progress goes to stderr, results to stdout (text, or one JSON object with
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -19,6 +18,7 @@ from typing import Any
 import jax
 import numpy as np
 
+from jaxflutter.cli._common import print_json
 from jaxflutter.design import read_design_file
 from jaxflutter.flutter import Status
 from jaxflutter.lags import LAG_APPROXIMATIONS
@@ -219,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         plot_history(result, args.vdesign, args.margin, args.plot, constraint=args.constraint)
     if args.json:
-        print(json.dumps(out, allow_nan=False))
+        print_json(out)  # the command line's encoder: NaN and infinity as null
     else:
         t_mm = thickness * 1e3
         t_text = (

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import gc
 import math
+import os
 from typing import NamedTuple
 
 import jax
@@ -14,6 +16,23 @@ import scipy.optimize
 import scipy.special
 
 import jaxflutter as jf
+
+# The command line's caches stay out of the test process: main() run in-process would
+# otherwise switch on JAX's persistent cache in the user's home for every later test.
+# The cache tests run the command in subprocesses with their own JAXFLUTTER_CACHE_DIR.
+os.environ["JAXFLUTTER_CACHE_DIR"] = "off"
+#: The tests' own persistent compilation cache, in the checkout (``.jax-test-cache``,
+#: or ``$JAXFLUTTER_TEST_CACHE``; ``off`` for none). Most of the fast tier's time is
+#: compiling; a rerun of a checkout loads what the last run compiled. A fresh clone
+#: (CI) starts empty, so its time is the cold one.
+TEST_CACHE = os.environ.get(
+    "JAXFLUTTER_TEST_CACHE",
+    os.path.join(os.path.dirname(os.path.dirname(__file__)), ".jax-test-cache"),
+)
+if TEST_CACHE.strip().lower() not in ("", "0", "off"):
+    jax.config.update("jax_compilation_cache_dir", TEST_CACHE)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 #: Every numeric (differentiable) field of a Section, in declaration order.
 SECTION_FIELDS = tuple(
@@ -58,6 +77,17 @@ def _release_compiled_programs():
     yield
     jax.clear_caches()
     gc.collect()
+    _return_freed_memory()
+
+
+def _return_freed_memory() -> None:
+    """Hand the heap freed by the module back to the system (glibc keeps it otherwise, and
+    the default tier's peak memory would be every module's compilations added up)."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:  # not glibc: nothing to trim
+        return
+    libc.malloc_trim(0)
 
 
 @pytest.fixture

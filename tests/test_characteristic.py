@@ -35,6 +35,7 @@ def random_sections(seed: int, n: int, dofs: str):
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS, WAKES)))
 def test_roots_are_the_eigenvalues_over_speed(dofs, wake):
     """chi(., U) is the characteristic polynomial of A(U) / U (np.poly of NumPy's eigvals)."""

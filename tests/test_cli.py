@@ -58,6 +58,7 @@ def test_eig_camber_alone_needs_no_frequencies(capsys):
     assert code == 0 and "stable" in out
 
 
+@pytest.mark.slow
 def test_flutter_json_camber_alone(capsys):
     """Camber alone (Eq. 17): the command reports V_F*, k_F and V_D* = sqrt(6 r_d^2 / kappa)."""
     k_f, _, v_f = camber_alone_reference(0.2)
@@ -195,6 +196,7 @@ def test_eig_text_where_the_state_matrix_overflows(capsys):
     )
 
 
+@pytest.mark.slow
 def test_flutter_json_with_a_nan_mode_shape(capsys, monkeypatch):
     """A V-g or p-k divergence onset has a NaN eigenvector: it once failed the encoder."""
     from jaxflutter.cli import flutter as cli_flutter
@@ -485,6 +487,7 @@ def test_version(capsys):
     assert capsys.readouterr().out.strip() == f"jaxflutter {version('jaxflutter')}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("setting", ["folder", "off"])
 def test_compilation_cache_follows_the_environment(tmp_path, setting):
     """The command line keeps compiled programs in $JAXFLUTTER_CACHE_DIR (a subprocess:
@@ -536,6 +539,7 @@ def _upward_zero(rows, mode):
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["vg"], ["flutter", "--method", "pk", "--aero", "exact"]])
 def test_csv_curves_cross_at_the_closed_form_camber_flutter_speed(capsys, tmp_path, command):
     """Camber alone, exact C(k): the V-g and the p-k curves written by --csv have g rising
@@ -569,6 +573,7 @@ def test_csv_curves_cross_at_the_closed_form_camber_flutter_speed(capsys, tmp_pa
                 assert float(r["damping_g"]) == pytest.approx(g, rel=1e-9, abs=1e-15)
 
 
+@pytest.mark.slow
 def test_summary_tables_per_mode(capsys):
     """--summary: a table per mode, rows at about vmax (1..N)/N, the damping convention."""
     args = ["--kappa", "0.2", "--wz", "1", "--wd", "0.1", "--vmax", "1", "--summary"]

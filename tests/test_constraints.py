@@ -49,6 +49,7 @@ def test_ks_bounds_the_maximum(rib, measure):
     assert float(ks_aggregate(values, rho)) == pytest.approx(h, rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_sign_changes_at_the_flutter_speed(rib):
     """With structural damping, h < 0 for a speed range below V_F and h > 0 above it."""
     r = design_flutter(rib, FIT8, 100.0)
@@ -91,6 +92,7 @@ def test_bad_measure(rib):
         ks_damping_constraint(to_section(rib), FIT8, 1.0, measure="energy")
 
 
+@pytest.mark.slow
 def test_vmap_over_designs(rib):
     ts = jnp.array([0.7e-3, 0.8e-3, 0.9e-3])
     batch = jax.vmap(

@@ -86,6 +86,7 @@ def _dense_scan_onset(section, lags, vmax, n=2000):
     return scipy.optimize.brentq(growth, speeds[i - 1], speeds[i], xtol=1e-13)
 
 
+@pytest.mark.slow
 def test_example_flutter_speed_against_dense_scan(rib):
     """V_F (m/s) of the example rib = (NumPy dense-scan onset of the same section) x b omega_alpha,
     with omega_alpha = sqrt(K_alpha / (m b^2 r_alpha^2)) by hand (not a band around the output)."""
@@ -118,6 +119,7 @@ def test_section_fields_from_hand_formulas(rib):
     assert float(s.damping_camber) == 0.005
 
 
+@pytest.mark.slow
 def test_speed_in_metres_per_second(rib):
     """V = U b omega_alpha for flutter and divergence; mass per span in kg/m."""
     r = design_flutter(rib, FIT8, 100.0, OPTIONS)
@@ -204,6 +206,7 @@ def _central_difference(d0: Design, name: str, step: float) -> float:
     return (float(plus.speed) - float(minus.speed)) / (2 * step)
 
 
+@pytest.mark.slow
 def test_flutter_speed_gradient_wrt_thickness_central_differences(gradients):
     """dV_F/dt (m/s per m) by implicit differentiation vs central differences, 1e-6 relative."""
     d0, grads = gradients

@@ -16,13 +16,19 @@ from jaxflutter.statespace import QUASI_STEADY, state_matrix
 
 from .conftest import SECTION_FIELDS, camber_alone_reference
 
+#: the state matrices at many speeds in one call (the reference's NumPy eigvals then batch).
+_state_matrices = jax.jit(jax.vmap(state_matrix, in_axes=(None, 0, None)))
+
+
+def _max_growth(section, speeds, lags) -> np.ndarray:
+    matrices = np.asarray(_state_matrices(section, np.atleast_1d(speeds), lags))
+    return np.linalg.eigvals(matrices).real.max(axis=-1)
+
 
 def reference_onset(section, lags, vmax, n=1500):
     """Independent reference: NumPy eigvals on a dense speed grid, then SciPy's brentq."""
     speeds = np.linspace(vmax / n, vmax, n)
-    growth = np.array(
-        [np.max(np.linalg.eigvals(np.asarray(state_matrix(section, u, lags))).real) for u in speeds]
-    )
+    growth = _max_growth(section, speeds, lags)
     above = np.flatnonzero(growth > 1e-10)
     if above.size == 0:
         return np.inf
@@ -31,7 +37,7 @@ def reference_onset(section, lags, vmax, n=1500):
         return None
 
     def f(u):
-        return np.max(np.linalg.eigvals(np.asarray(state_matrix(section, u, lags))).real) - 1e-10
+        return float(_max_growth(section, u, lags)[0]) - 1e-10
 
     return scipy.optimize.brentq(f, speeds[i - 1], speeds[i], xtol=1e-14)
 
@@ -47,6 +53,7 @@ def test_camber_alone_flutter_eq16_17(kappa):
     assert complex(r.eigenvector[0]) == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_divergence_first_matches_static_solution():
     """Pitch-camber with a soft pitch spring diverges first (Sec. 4.2 iii); the state-space
     onset equals the static divergence speed, which for pitch alone is sqrt(r^2/(kappa(1+2a)))."""
@@ -58,6 +65,7 @@ def test_divergence_first_matches_static_solution():
     assert float(divergence_speed(pitch)) == pytest.approx(np.sqrt((1 / 3 + 0.01) / (0.2 * 1.2)))
 
 
+@pytest.mark.slow
 def test_no_crossing_reports_none_with_zero_gradient():
     s = jf.thin_plate_section(0.0, 0.2, dofs="camber")
     r = flutter_speed(s, QUASI_STEADY, vmax=1.0)  # V_D* = 1.63 lies above vmax
@@ -67,6 +75,7 @@ def test_no_crossing_reports_none_with_zero_gradient():
     assert all(float(g) == 0.0 for g in jax.tree_util.tree_leaves(grad))
 
 
+@pytest.mark.slow
 def test_non_finite_input_under_jit_is_flagged():
     """A NaN reaching the solve under jit (where no concrete check can run) reads NON_FINITE."""
     r = jax.jit(lambda a: flutter_speed(jf.Section(a=a, kappa=0.2), jf.JONES))(jnp.nan)
@@ -84,6 +93,7 @@ def test_non_finite_input_under_jit_is_flagged():
         ((0.2, 0.5, 1.0, 0.6), "pitch,camber"),
     ],
 )
+@pytest.mark.slow
 def test_lowest_crossing_matches_dense_numpy_scan(args, dofs):
     """The onset equals the first crossing of a dense NumPy eigenvalue scan refined by brentq."""
     s = jf.thin_plate_section(*args, dofs=dofs, structural_damping=0.005)
@@ -96,6 +106,7 @@ def test_lowest_crossing_matches_dense_numpy_scan(args, dofs):
         assert float(r.speed) == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_unstable_intervals_cover_the_onset():
     s = jf.thin_plate_section(0.0, 0.2, 1.0, 0.1)
     r = flutter_speed(s, jf.JONES)
@@ -115,6 +126,7 @@ def _central_difference(fun, section, field, h=1e-4):
     return (8 * (at(step) - at(-step)) - (at(2 * step) - at(-2 * step))) / (12 * step)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_gradient_matches_central_differences(seed):
     """Implicit derivatives of the onset speed w.r.t. every field vs central differences."""
@@ -141,6 +153,7 @@ def test_gradient_matches_central_differences(seed):
         assert float(getattr(grads, field)) == pytest.approx(fd, rel=1e-6, abs=1e-9), field
 
 
+@pytest.mark.slow
 def test_forward_reverse_and_vmap_grad_agree():
     wd = jnp.array([0.1, 0.3, 0.8, 1.5])
     batch = jf.thin_plate_section(0.0, 0.2, 1.0, wd).broadcast()
@@ -174,6 +187,7 @@ def _random_sections(seed: int, n: int, dofs=("plunge", "pitch", "camber")):
     ).broadcast()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lags", [jf.JONES, FIT8], ids=["jones", "fit"])
 def test_routh_bracketing_equals_eig_bracketing(lags):
     """The Routh-Hurwitz bracketing with its confirmation (default) and the
@@ -241,6 +255,7 @@ def test_null_vectors_match_scipy_null_space(n):
             assert abs(np.vdot(reference, ours)) == pytest.approx(1.0, abs=1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dofs", [("plunge", "pitch", "camber"), ("plunge", "pitch"), ("pitch",)])
 @pytest.mark.parametrize("lags", [jf.JONES, FIT8, QUASI_STEADY], ids=["jones", "fit", "qs"])
 def test_reduced_confirmation_equals_eig_confirmation(dofs, lags):
@@ -271,6 +286,7 @@ def test_reduced_confirmation_equals_eig_confirmation(dofs, lags):
     )
 
 
+@pytest.mark.slow
 def test_results_read_with_enum_names():
     """repr and summary() name the kind and status, and print the speed that the closed form
     of Eq. (16)-(17) gives (camber alone; the 8-term fit is within 1e-3 of exact C(k));

@@ -278,6 +278,7 @@ def _det_scan_divergence(section, umax, n=4000):
     return scipy.optimize.brentq(det, speeds[i], speeds[i + 1], xtol=1e-14)
 
 
+@pytest.mark.slow
 @FAST
 @given(data=st.data())
 def test_divergence_speed_against_determinant_scan(data):

@@ -70,6 +70,7 @@ def test_the_set_is_a_hump_set(references):
     assert np.all(widths < GRID_STEP) and np.all(widths > 0)
 
 
+@pytest.mark.slow
 def test_default_solve_finds_every_hump(references):
     """flutter_speed (defaults, vmapped) reports each hump's onset, CONVERGED, to 1e-8."""
     batch = jf.thin_plate_section(

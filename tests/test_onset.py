@@ -73,6 +73,7 @@ def reference(name):
     return paper_vg_flutter(section, vmax, g_s=g_s, k_max=1e4, k_min=1e-3, n_k=40_000)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_vg_and_pk_onsets_match_the_dense_reference(name):
     """[E]: V-g and p-k find the lowest crossing wherever it sits in (0, vmax] -- at 1e-6 of
@@ -99,6 +100,7 @@ def test_issue_numbers():
     assert reference("wd 0.03, g_s 0.5 %").speed == pytest.approx(0.0537, abs=5e-5)
 
 
+@pytest.mark.slow
 def test_camber_alone_at_vmax_50_is_eq_16_to_18():
     """[P] Eq. (16)-(18), computed with SciPy's C(k): camber alone flutters at k_F ~ 1.07,
     V_F* = 0.720412 for kappa = 0.2 (the rounded (1.14 + 3.91 kappa)^-1/2 = 0.7214 is an
@@ -112,6 +114,7 @@ def test_camber_alone_at_vmax_50_is_eq_16_to_18():
     assert v_f == pytest.approx((1.14 + 3.91 * 0.2) ** -0.5, rel=3e-3)
 
 
+@pytest.mark.slow
 def test_onset_does_not_depend_on_vmax():
     """Region A (onset 0.16901, [E]) with vmax from just above the onset to 1e7 times it: the
     same V-g onset to 1e-12 (the k points of the band are fixed) and the same p-k onset to
@@ -132,6 +135,7 @@ def test_onset_does_not_depend_on_vmax():
 @pytest.mark.parametrize(
     "name", ["region A, vmax 1e6", "wd 0.03, g_s 0", "wd 0.5, g_s 0", "camber"]
 )
+@pytest.mark.slow
 def test_state_space_fit_agrees_at_equal_damping(name):
     """The state space with FIT8 (vmax = 2, where its grid brackets these onsets) is within
     docs/MODEL.md's 0.1 % of V-g and p-k at g_s = 0. (At g_s = 0.5 % the damping models differ:
@@ -163,6 +167,7 @@ def _negative_wake_scipy(k):
     return 1.0 - 1.5 * ik / (ik + 0.3)
 
 
+@pytest.mark.slow
 def test_unstable_from_rest_only_when_unstable_at_rest():
     """The physical cases above are never "unstable from rest" (their g tends to -g_s or to
     0 from below as U -> 0: the wake takes energy). With the unphysical wake C(inf) = -1/2,
@@ -194,6 +199,7 @@ def test_vmax_must_be_finite_and_positive(solve, vmax):
         solve(CAMBER, "exact", vmax)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["vg", "pk"])
 def test_invalid_lanes_get_invalid_input(method):
     """Under vmap, a lane with finite but invalid parameters (kappa < 0; x_alpha^2 > r_alpha^2,
@@ -223,6 +229,7 @@ def test_invalid_lanes_get_invalid_input(method):
 # ---- no NaN where converged ------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_converged_results_have_no_nan_and_divergence_has_its_static_mode():
     """Every converged onset has finite speed, frequency, reduced frequency and eigenvector
     (growth_slope too, except at divergence, where it is NaN as documented). At divergence

@@ -96,6 +96,7 @@ def _thickness_at_required_speed():
     )
 
 
+@pytest.mark.slow
 def test_slsqp_finds_the_minimum_mass_thickness(problem):
     """OpenMDAO's SLSQP sizing ends at the brentq root of V_F(t) = V_required (the
     independent optimum above), with the constraint active; it also agrees with the

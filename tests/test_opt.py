@@ -63,6 +63,7 @@ def bisect(f, lo, hi, n=60):
     return 0.5 * (lo + hi)
 
 
+@pytest.mark.slow
 def test_minimum_thickness_equals_bisection_root(rib):
     """The optimum is the thinnest feasible plate: the root of V_F(t) = (1 + margin) V_d,
     located on a dense scan and refined by bisection (agreement 1e-4 relative)."""
@@ -94,6 +95,7 @@ def test_minimum_thickness_equals_bisection_root(rib):
     assert int(r.evaluations) >= n
 
 
+@pytest.mark.slow
 def test_unreachable_requirement_is_reported_infeasible(rib):
     """V_F(t_max) < V_required: INFEASIBLE at the upper bound, not a silent optimum."""
     r = size(rib, 30.0, bounds=(0.4e-3, 0.8e-3))
@@ -107,6 +109,7 @@ def test_unreachable_requirement_is_reported_infeasible(rib):
     assert float(r.flutter_speed) < 1.15 * 60.0
 
 
+@pytest.mark.slow
 def test_inactive_constraint_lands_on_the_lower_bound(rib):
     r = size(rib, 10.0)
     assert int(r.status) == OptStatus.CONVERGED
@@ -114,6 +117,7 @@ def test_inactive_constraint_lands_on_the_lower_bound(rib):
     assert float(r.constraint[0]) > 0 and float(r.multipliers[0]) == 0.0
 
 
+@pytest.mark.slow
 def test_two_variable_taper_matches_grid_search(rib):
     """Two nodal thicknesses (leading, trailing edge): the optimum puts the leading edge
     on its lower bound and the trailing edge on the flutter boundary. Brute force: the
@@ -148,6 +152,7 @@ def test_two_variable_taper_matches_grid_search(rib):
     assert min(feasible)[0] <= m_opt * 1.05  # and the grid's best is close to it
 
 
+@pytest.mark.slow
 def test_maximum_margin_matches_grid_search(rib):
     """Max V_F at fixed mass over (camber stiffness factor, elastic axis): the stiffest
     camber allowed and an interior elastic axis; a grid search plus a golden-section
@@ -190,6 +195,7 @@ def test_maximum_margin_refuses_mass_variables(rib):
         maximum_margin(rib, 20.0, {"thickness": (1e-4, 1e-3)})
 
 
+@pytest.mark.slow
 def test_batch_equals_single_designs(rib):
     """The vmapped loop over a (air density, elastic axis) batch equals single solves."""
     rho = jnp.array([0.8, 0.8, 1.225, 1.225])
@@ -210,6 +216,7 @@ def test_batch_equals_single_designs(rib):
     assert t[2] > t[0] and t[3] > t[1]
 
 
+@pytest.mark.slow
 def test_ks_constraint_sizing_is_close_and_conservative(rib):
     """The KS damping constraint (plus divergence) gives a slightly thicker plate."""
     r_f = size(rib, 20.0)
@@ -231,6 +238,7 @@ def test_jaxflutter_does_not_import_opt():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=120)
 
 
+@pytest.mark.slow
 def test_optimize_command_json_and_plot(tmp_path, capsys):
     from jaxflutter.cli import main
 

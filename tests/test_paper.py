@@ -25,6 +25,7 @@ def cut(a, dofs, wd):
     return np.asarray(result.speed), np.asarray(result.kind)
 
 
+@pytest.mark.slow
 def test_three_dof_follows_plunge_camber_then_splits_near_0_1():
     """Sec. 4.3 (i)-(ii): region A is plunge-camber flutter; the curves split near wd/wa ~ 0.1."""
     wd = [0.02, 0.03, 0.3, 0.5]
@@ -44,6 +45,7 @@ def test_region_d_is_pitch_divergence():
     np.testing.assert_allclose(speed, np.sqrt((1.0 / 3.0) / 0.2), rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_forward_elastic_axis_removes_the_trough():
     """Fig. 19: at a = 0 the onset speed stays flat (the trough) between wd/wa = 0.3 and 0.7;
     with the elastic axis forward (a < 0) it keeps rising."""
@@ -92,6 +94,7 @@ def _matches_printed(vector, printed):
     "|v_alpha| ~ 0.025 at -145 deg against the printed 0.6/24 deg, 0.05/-170 deg (camber "
     "0.8); see docs/MODEL.md, 'Table 1'",
 )
+@pytest.mark.slow
 def test_table1_row_wd02_wz05_printed_values():
     """Expected difference: asserts the paper's printed row, and must fail."""
     _, vector = _table1_vector(0.2, 0.5)
@@ -104,12 +107,14 @@ def test_table1_row_wd02_wz05_printed_values():
     "is a mild instability at V* ~ 0.003 whose pitch component (~0.001) is far below the "
     "printed 0.02; see docs/MODEL.md, 'Table 1'",
 )
+@pytest.mark.slow
 def test_table1_row_wd08_wz1_printed_values():
     """Expected difference: asserts the paper's printed row, and must fail."""
     _, vector = _table1_vector(0.8, 1.0)
     assert _matches_printed(vector, TABLE_1_UNMATCHED[(0.8, 1.0)])
 
 
+@pytest.mark.slow
 def test_table1_row_wd02_wz05_is_the_model_not_the_solver():
     """The documented way row (0.2, 0.5) differs: our eigenvector is that of [E] (the
     paper's Eq. 3, 8-11 in NumPy, exact C(k), conftest.paper_vg_flutter) to 1 % in modulus

@@ -32,6 +32,7 @@ def _damped_pk():
     return sections, vg, _PKA(_batch(sections), 2.0)
 
 
+@pytest.mark.slow
 def test_pk_matrix_is_exact_on_the_neutral_line():
     """At the V-g flutter point (U_F, k_F) the p-k matrix has the eigenvalue i omega_F
     (Re p = 0 to 1e-12): the linearisation of Hassig is exact where Re p = 0 -- here with
@@ -49,6 +50,7 @@ def test_pk_matrix_is_exact_on_the_neutral_line():
         assert nearest.imag == pytest.approx(omega, rel=1e-10)
 
 
+@pytest.mark.slow
 def test_pk_equals_vg_with_structural_damping():
     """p-k and V-g agree at g_s = 0.5 % as well (to 1e-9), and report the same mode,
     eigenvector, and low-speed flags; the wd = 0.8, g_s = 0 near-neutral crossing at
@@ -74,6 +76,7 @@ def test_pk_equals_vg_with_structural_damping():
     assert np.all(np.asarray(pk.result.kind) == Kind.FLUTTER)
 
 
+@pytest.mark.slow
 def test_curves_cross_zero_at_the_flutter_speed():
     """The tracked growth rate Re p of the fluttering mode changes sign between the grid
     speeds that bracket U_F; every inner k iteration converged below U_F; k = Im p / U."""
@@ -91,6 +94,7 @@ def test_curves_cross_zero_at_the_flutter_speed():
         np.testing.assert_allclose(k, p.imag / us[:j, None], rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_low_speed_frequencies_are_in_vacuo_modes():
     """At the lowest speed p-k frequencies are the natural frequencies of (K, M + M_a)
     (SciPy eigh) and the damping is small and negative, column j labelled dofs[j]."""
@@ -109,6 +113,7 @@ def test_low_speed_frequencies_are_in_vacuo_modes():
     )
 
 
+@pytest.mark.slow
 def test_zero_damping_cases_agree_with_vg():
     """At g_s = 0 on the shared validation cases p-k and V-g flutter speeds agree to 1e-9
     (the required 1e-4; see test_validation for the state-space comparison)."""
@@ -129,6 +134,7 @@ def test_options_and_grid():
     assert c.eigenvalue.shape == (20, 1) and bool(np.all(np.asarray(c.converged)))
 
 
+@pytest.mark.slow
 def test_gradient_matches_central_differences():
     """jax.grad of the p-k flutter speed (value from the p-k solve, derivative from the
     equivalent V-g root) equals central differences to 1e-6 (relative)."""
@@ -146,6 +152,7 @@ def test_gradient_matches_central_differences():
         assert abs(float(getattr(grad, field)) - fd) <= 1e-6 * max(abs(fd), 1e-2 * u0), field
 
 
+@pytest.mark.slow
 def test_pk_rest_state_follows_vg():
     """a = 0, kappa = 100, wz = 10, wd = 1 (3 dof, g_s = 0, FIT8 wake): p-k's approximate
     growth rate once called this section unstable from rest at U = 1e-4; the state space

@@ -250,6 +250,7 @@ def test_unflatten_with_arbitrary_leaves():
     assert paths[:2] == [".a", ".kappa"]
 
 
+@pytest.mark.slow
 def test_vmap_with_section_in_axes_and_grad():
     """in_axes given as a Section of ints/None; grad returns a Section of (negative) cotangents."""
     batch = jf.thin_plate_section(0.0, np.array([0.1, 0.2, 0.3]), 1.0, 0.5).broadcast()
@@ -324,6 +325,7 @@ SUBSETS = [
 ]
 
 
+@pytest.mark.slow
 def test_valid_mask_agrees_with_validate_on_random_inputs(rng):
     """2000 random sections: valid_mask (traced jnp) and the constructor (NumPy) agree,
     one lane at a time and as one batch; and the mass condition agrees with NumPy's eigvalsh

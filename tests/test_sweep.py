@@ -19,6 +19,7 @@ WZ = np.array([0.5, 1.0, 2.0])
 WD = np.array([0.1, 0.5, 1.5, 2.8])
 
 
+@pytest.mark.slow
 def test_sweep_equals_loop_of_single_solves():
     result = sweep(wz=WZ, wd=WD, chunk_size=5)  # chunks smaller than the grid, last one padded
     assert result.speed.shape == (3, 4)
@@ -49,6 +50,7 @@ SHARDED = textwrap.dedent(
     [(WZ, WD, 6), (np.linspace(0.3, 2.0, 20), np.linspace(0.1, 2.8, 30), 600)],
     ids=["small-chunks", "600-point-chunk"],
 )
+@pytest.mark.slow
 def test_two_host_devices_equal_one_device(wz, wd, chunk):
     """Two fake CPU devices (a subprocess, since the device count is fixed at JAX start-up)
     give the one-device surface exactly; the timeout turns a hang into a failure. A chunk
@@ -67,6 +69,7 @@ def test_two_host_devices_equal_one_device(wz, wd, chunk):
     np.testing.assert_allclose(np.array(sharded["speed"]), single.speed, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_sweep_command_writes_npz(tmp_path, capsys):
     out = tmp_path / "surface.npz"
     png = tmp_path / "surface.png"
@@ -128,6 +131,7 @@ def test_progress_in_a_log_is_one_line_per_chunk(capsys):
     assert lines[1] == "sweep: 4096/4096 points (100%)"
 
 
+@pytest.mark.slow
 def test_one_wz_keeps_the_iz_id_shape():
     """One wz value gives [1, n_wd] (the documented [iz, id]); a range of kappa adds its axis
     in front. Each point is the single-section solve (a consistency check of the layout)."""
@@ -142,6 +146,7 @@ def test_one_wz_keeps_the_iz_id_shape():
             assert cube.speed[ik, 0, i_d] == pytest.approx(float(one.speed), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_four_axis_sweep_command(tmp_path, capsys):
     """Ranges of a and kappa as well: [ia, ik, iz, id], each point the single-section solve."""
     out = tmp_path / "cube.npz"

@@ -186,6 +186,7 @@ def test_simulate_rejects_bad_input():
 CAMBER_ARGS = ["simulate", "--dofs", "camber", "--kappa", "0.2", "--wd", "1", "--aero", "jones"]
 
 
+@pytest.mark.slow
 def test_cli_json_plot_gif(tmp_path, capsys, camber_onset):
     png, gif = tmp_path / "response.png", tmp_path / "mode.gif"
     argv = [*CAMBER_ARGS, "--time", "600", "--steps", str(N_STEPS), "--frames", "6", "--json"]

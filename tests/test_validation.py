@@ -265,6 +265,7 @@ def _state_space_tolerance(result):
 # ---- against the paper's equations in NumPy -------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
 def test_vg_pk_and_state_space_fit_against_numpy_k_method(name):
     """At g_s = 0, [E] (Eq. 3, 8-11 in NumPy, exact C(k)) gives the flutter point; V-g and
@@ -292,6 +293,7 @@ def test_vg_pk_and_state_space_fit_against_numpy_k_method(name):
     assert np.all(np.asarray(fit.status) == Status.CONVERGED)
 
 
+@pytest.mark.slow
 def test_jones_state_space_against_numpy_k_method_with_jones_wake():
     """R. T. Jones's two lag states are, for harmonic motion, exactly his C_J(k); so the
     state space with JONES must give [E]'s flutter point with C_J(k) written from the
@@ -364,6 +366,7 @@ def test_quasi_steady_camber_does_not_flutter():
 # ---- classical plunge-pitch section ---------------------------------------------------
 
 
+@pytest.mark.slow
 def test_plunge_pitch_against_theodorsen_determinant():
     """[T] The classical Theodorsen flutter determinant, solved independently with SciPy,
     gives the same flutter speed, frequency and reduced frequency as jaxflutter's V-g
@@ -406,6 +409,7 @@ def camber_alone_sections():
     return [jf.thin_plate_section(0.0, k, dofs="camber", structural_damping=_GS) for k in _KAPPAS]
 
 
+@pytest.mark.slow
 def test_plunge_is_stabilising_fig11():
     """[P] Sec. 4.2, Fig. 11: adding plunge to camber (a = 0, g_s = 0.5 %) never lowers the
     flutter speed below the camber-alone one, for omega_zeta/omega_delta from 0.25 to 4 and
@@ -430,6 +434,7 @@ def test_plunge_is_stabilising_fig11():
     np.testing.assert_allclose(camber, ref_camber, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_pitch_camber_regions_fig12():
     """[P] Sec. 4.2, Fig. 12 (a = 0, g_s = 0.5 %): (i) for omega_delta/omega_alpha <~ 0.4 the
     pitch-camber flutter speed follows camber alone (within 1 %, omega_delta units);
@@ -540,6 +545,7 @@ def _random_sections(n, seed=7):
     return out
 
 
+@pytest.mark.slow
 def test_random_draws_converge_or_say_so():
     """[S] on 30 random damped 3-dof sections: every onset that reports CONVERGED is the
     dense-scan onset (speed to 1e-9, kind); the others carry a non-CONVERGED status, and there
@@ -555,6 +561,7 @@ _ONSET = jax.jit(
 _GRAD = jax.jit(jax.grad(lambda s: flutter_speed(s, FIT8, 3.0).speed))
 
 
+@pytest.mark.slow
 def test_state_space_gradient_matches_central_differences():
     """jax.grad of the state-space flutter speed (8-term fit) w.r.t. every section field
     equals central finite differences to 1e-6 (relative to max(|dU/dp|, 1e-2 U))."""
@@ -572,6 +579,7 @@ def test_state_space_gradient_matches_central_differences():
             assert abs(g - fd) <= 1e-6 * max(abs(fd), 1e-2 * u0), (field, g, fd)
 
 
+@pytest.mark.slow
 def test_consistency_state_space_vmap_grad_equals_loop():
     """Consistency check (two code paths): jax.vmap(jax.grad(...)) over a batch of sections
     equals a Python loop of grads (the loop itself is checked against central differences

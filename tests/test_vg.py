@@ -74,6 +74,7 @@ def test_wake_models():
         vg_matrix(jf.thin_plate_section(0.0, 0.2, dofs="camber"), 0.5, 3)
 
 
+@pytest.mark.slow
 def test_grid_and_curve_shapes():
     s = jf.thin_plate_section(0.0, 0.2, 1.0, 1.5)
     opts = VGOptions(n_k=50)
@@ -180,6 +181,7 @@ def _damped_batch():
     return sections, _VG(_batch(sections), 2.0)
 
 
+@pytest.mark.slow
 def test_near_neutral_low_speed_branch_is_an_onset_not_unstable_from_rest():
     """MODEL.md: mild instabilities at very low speed exist at g_s = 0; report them. For
     wd = 0.8 one branch is near-neutral at low speed, but stable at rest ([E]: g < 0 at
@@ -221,6 +223,7 @@ def test_structural_damping_shifts_region_c_flutter():
     assert abs(nearest - target) <= 1e-9 * abs(target)
 
 
+@pytest.mark.slow
 def test_batched_equals_single_and_gradient_matches_differences():
     """vmap over sections equals single calls; jax.grad of the V-g flutter speed equals
     central differences to 1e-6 (relative) for every field a region-C section uses
@@ -274,6 +277,7 @@ def test_command_line(tmp_path, capsys):
     assert "dofs" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_analysis_repr_and_summary_name_the_onset():
     """VGAnalysis and PKAnalysis print the onset with enum names, the fluttering mode's
     column and the divergence speed, on camber alone, which flutters (Eq. 16-17)."""
