@@ -14,6 +14,7 @@ from ._common import (
     add_aero_option,
     check_output,
     finite_float,
+    first_line,
     lags_from_name,
     name_option,
     positive_speed,
@@ -47,7 +48,11 @@ def parse_axis(option: str, text: str) -> np.ndarray:
 
 
 def register(sub) -> None:
-    p = sub.add_parser("sweep", help="onset-speed surface over (wd, wz) [, a, kappa] grids")
+    p = sub.add_parser(
+        "sweep",
+        help="onset-speed surface over (wd, wz) [, a, kappa] grids",
+        description=first_line(__doc__),
+    )
     p.add_argument(
         "--dofs", default="plunge,pitch,camber", help="active dofs (default plunge,pitch,camber)"
     )
