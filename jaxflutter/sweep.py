@@ -33,6 +33,7 @@ import jax
 import numpy as np
 from jax.sharding import NamedSharding, PartitionSpec
 
+from ._files import write_atomically
 from .flutter import DEFAULT_OPTIONS, SolverOptions, flutter_speed_and_divergence
 from .lags import FIT8, LagApproximation
 from .section import DOF_NAMES, Section, check_range, parse_dofs, thin_plate_section
@@ -132,7 +133,7 @@ class _Checkpoint:
                     "(other grid, section or solver settings); delete it to start afresh"
                 )
         else:
-            self._write(manifest, lambda f: f.write(json.dumps(record).encode()))
+            write_atomically(manifest, lambda f: f.write(json.dumps(record).encode()))
 
     def path(self, index: int) -> Path:
         return self.folder / f"chunk-{index:06d}.npz"
@@ -146,18 +147,11 @@ class _Checkpoint:
             return None
 
     def save(self, index: int, arrays: Sequence[np.ndarray]) -> None:
-        self._write(
+        # A killed process leaves no half-written chunk.
+        write_atomically(
             self.path(index),
             lambda f: np.savez(f, **dict(zip(OUTPUTS, arrays, strict=True))),
         )
-
-    @staticmethod
-    def _write(target: Path, write: Callable) -> None:
-        # Write beside, then rename: a killed process leaves no half-written chunk.
-        partial = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-        with open(partial, "wb") as f:
-            write(f)
-        os.replace(partial, target)
 
 
 def _gather(mine: dict[int, list[np.ndarray]], sizes: Sequence[int]) -> list[np.ndarray]:
@@ -266,6 +260,7 @@ def sweep(
     n_dev = len(devices)
     chunk = -(-min(chunk_size, total) // n_dev) * n_dev
     n_chunks = -(-total // chunk)
+    sizes = [min(chunk, total - j * chunk) for j in range(n_chunks)]  # the last may be short
     # Auto axis: XLA propagates the batch sharding through the elementwise solve
     # (explicit sharding-in-types would demand annotations on every gather).
     mesh = jax.make_mesh(
@@ -281,14 +276,13 @@ def sweep(
         store = _Checkpoint(checkpoint, fingerprint, n_chunks)
     n_proc, me = jax.process_count(), jax.process_index()
     mine = range(me, n_chunks, n_proc)
-    my_total = sum(min(chunk, total - j * chunk) for j in mine)
+    my_total = sum(sizes[j] for j in mine)
     report = _progress_bar if progress is True else (progress or None)
     start = time.perf_counter()
     done = 0
     results: dict[int, list[np.ndarray]] = {}
     for index in mine:
-        lo = index * chunk
-        n = min(chunk, total - lo)
+        lo, n = index * chunk, sizes[index]
         arrays = store.load(index) if store is not None else None
         if arrays is None or any(a.shape != (n,) for a in arrays):
 
@@ -307,9 +301,11 @@ def sweep(
         if report:
             report(done, my_total, start)
     if n_proc > 1:
-        columns = _gather(results, [min(chunk, total - j * chunk) for j in range(n_chunks)])
+        columns = _gather(results, sizes)
     else:
-        columns = [np.concatenate([results[j][f] for j in range(n_chunks)]) for f in range(5)]
+        columns = [
+            np.concatenate([results[j][f] for j in range(n_chunks)]) for f in range(len(OUTPUTS))
+        ]
     keep = tuple(
         i for i, (name, v) in enumerate(values.items()) if v.size > 1 or name in ("wz", "wd")
     )

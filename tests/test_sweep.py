@@ -164,11 +164,25 @@ class _Interrupt(Exception):
     pass
 
 
+def _count_chunk_solves(monkeypatch) -> list:
+    """A list that gains an entry per chunk the sweep solves (rather than loads)."""
+    import jaxflutter.sweep as sweep_module
+
+    solved: list = []
+    real = sweep_module._solve_chunk_jit
+
+    def counted(*args, **kwargs):
+        solved.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "_solve_chunk_jit", counted)
+    return solved
+
+
 def test_interrupted_sweep_resumes_from_its_checkpoint(tmp_path, monkeypatch):
     """A sweep stopped after two chunks leaves them in the checkpoint folder; the rerun
     solves only the rest and gives the uninterrupted result exactly. Other inputs are
     refused rather than mixed with the stored chunks."""
-    import jaxflutter.sweep as sweep_module
 
     folder = tmp_path / "chunks"
     grid = dict(wz=WZ, wd=WD, chunk_size=3)  # 12 points, 4 chunks
@@ -180,11 +194,7 @@ def test_interrupted_sweep_resumes_from_its_checkpoint(tmp_path, monkeypatch):
     with pytest.raises(_Interrupt):
         sweep(**grid, checkpoint=folder, progress=stop_after_two)
     assert len(list(folder.glob("chunk-*.npz"))) == 2
-    solved = []
-    real = sweep_module._solve_chunk_jit
-    monkeypatch.setattr(
-        sweep_module, "_solve_chunk_jit", lambda *a, **k: solved.append(1) or real(*a, **k)
-    )
+    solved = _count_chunk_solves(monkeypatch)
     resumed = sweep(**grid, checkpoint=folder)
     assert len(solved) == 2
     whole = sweep(**grid)
@@ -245,8 +255,6 @@ def test_killed_sweep_command_resumes(tmp_path, monkeypatch, capsys):
     import signal
     import time
 
-    import jaxflutter.sweep as sweep_module
-
     out = tmp_path / "surface.npz"
     folder = tmp_path / "surface.npz.chunks"
     grid = ["--wz", "0.3:2:200", "--wd", "0.1:2.8:250", "--chunk", "512"]  # 98 chunks
@@ -262,14 +270,10 @@ def test_killed_sweep_command_resumes(tmp_path, monkeypatch, capsys):
     assert not out.exists()
     stored = len(list(folder.glob("chunk-*.npz")))
     assert 3 <= stored < 98
-    solved = []
-    real = sweep_module._solve_chunk_jit
-    monkeypatch.setattr(
-        sweep_module, "_solve_chunk_jit", lambda *a, **k: solved.append(1) or real(*a, **k)
-    )
+    solved = _count_chunk_solves(monkeypatch)
     code = main(["sweep", *grid, "--out", str(out)])
     assert len(solved) == 98 - stored
-    monkeypatch.setattr(sweep_module, "_solve_chunk_jit", real)
+    monkeypatch.undo()
     whole = sweep(wz=np.linspace(0.3, 2, 200), wd=np.linspace(0.1, 2.8, 250), chunk_size=512)
     from jaxflutter.cli.sweep import OK_STATUS
 

@@ -65,6 +65,12 @@ def add_section_options(
         help="omega_delta / omega_alpha (needed with camber; camber alone: default 1, "
         "speeds V/(b omega_delta))",
     )
+    add_inertia_options(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_inertia_options(parser: argparse.ArgumentParser) -> None:
+    """``--xa``, ``--ra2``, ``--rd2`` (overrides of the thin plate) and ``--gs``."""
     parser.add_argument(
         "--xa",
         type=finite_float,
@@ -81,9 +87,8 @@ def add_section_options(
         "--gs",
         type=finite_float,
         default=0.0,
-        help="structural damping g_s on every dof, in [0, 1)",
+        help="structural damping g_s on every dof, in [0, 1) (default 0)",
     )
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 #: the section fields (as the library's messages name them) and the option that sets each.

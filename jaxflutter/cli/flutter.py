@@ -72,14 +72,14 @@ def solve(section, method: str, aero: str, vmax: float):
     return (vg.vg_flutter if method == "vg" else pk.pk_flutter)(section, wake, vmax)
 
 
-def report_arrays(section, method: str, aero: str, vmax: float):
+def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
     """The command's whole computation, one stored program per dof set, method and wake:
-    the onset (``solve``), the divergence speed and the stability transitions."""
+    the onset (``solve``), the divergence speed and the stability transitions (found
+    with the state-space wake ``interval_lags``)."""
     import jax
 
     from .programs import stored_call
 
-    interval_lags = lags_from_name("fit" if aero == "exact" else aero)
     leaves, treedef = jax.tree_util.tree_flatten((section, vmax))
 
     def compute(*leaves):
@@ -112,7 +112,11 @@ def run(args: argparse.Namespace) -> int:
     vmax = positive_speed("--vmax", 5.0 if args.vmax is None else args.vmax)
     if args.method == "statespace" and args.aero == "exact":
         raise ValueError("--aero exact needs --method vg or pk (the state space uses lag fits)")
-    result, divergence, transitions = report_arrays(section, args.method, args.aero, vmax)
+    # Transitions and the root locus need a state space: the fit stands in for exact C(k).
+    interval_lags = lags_from_name("fit" if args.aero == "exact" else args.aero)
+    result, divergence, transitions = report_arrays(
+        section, args.method, args.aero, vmax, interval_lags
+    )
     divergence = finite_or_none(divergence)
     kind = Kind(int(result.kind)).name.lower()
     status = Status(int(result.status)).name.lower()
@@ -123,7 +127,6 @@ def run(args: argparse.Namespace) -> int:
             dof: {"modulus": float(abs(v)), "phase_deg": float(np.degrees(np.angle(v))) + 0.0}
             for dof, v in zip(section.dofs, vec, strict=True)
         }
-    interval_lags = lags_from_name("fit" if args.aero == "exact" else args.aero)
     intervals = [
         {
             "onset": float(iv.onset),

@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import jax
 import numpy as np
+
+from .._files import write_atomically
 
 
 @functools.cache
@@ -81,9 +82,7 @@ def _load(key: str, function: Callable, leaves: Sequence[np.ndarray]) -> Callabl
         exported = jax.export.export(jax.jit(function))(*specs)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            partial = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            partial.write_bytes(exported.serialize())
-            os.replace(partial, path)
+            write_atomically(path, lambda f: f.write(exported.serialize()))
         except OSError:  # a read-only cache: run, just without storing
             pass
     return jax.jit(exported.call)

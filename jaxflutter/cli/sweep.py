@@ -12,6 +12,7 @@ from ..flutter import Status
 from ._common import (
     SECTION_OPTIONS,
     add_aero_option,
+    add_inertia_options,
     check_output,
     finite_float,
     first_line,
@@ -70,14 +71,7 @@ def register(sub) -> None:
     p.add_argument(
         "--wd", default="1", help="omega_delta/omega_alpha: value or start:stop:count (default 1)"
     )
-    p.add_argument(
-        "--xa", type=finite_float, default=None, help="static unbalance x_alpha (default -a)"
-    )
-    p.add_argument("--ra2", type=finite_float, default=None, help="r_alpha^2 (default 1/3 + a^2)")
-    p.add_argument("--rd2", type=finite_float, default=None, help="r_delta^2 (default 4/45)")
-    p.add_argument(
-        "--gs", type=finite_float, default=0.0, help="structural damping g_s, in [0, 1) (default 0)"
-    )
+    add_inertia_options(p)
     add_aero_option(p, choices=("fit", "jones", "quasi-steady"))
     p.add_argument(
         "--vmax", type=finite_float, default=5.0, help="upper speed, V/(b omega_alpha) (default 5)"

@@ -72,22 +72,25 @@ def curve_rows(method: str, labels: Sequence[str], curves) -> list[dict]:
     return rows
 
 
+def _csv_field(value: object) -> str:
+    """Floats to 10 digits, empty where NaN or infinite; booleans ``true``/``false``."""
+    if isinstance(value, float):
+        return f"{value:.10g}" if np.isfinite(value) else ""
+    return str(value).lower()
+
+
 def write_csv(path: str, rows: Sequence[dict]) -> None:
     """The curve rows as CSV (empty fields where a value is NaN or infinite)."""
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_COLUMNS)
         writer.writeheader()
         for row in rows:
-            writer.writerow(
-                {
-                    key: (
-                        ""
-                        if isinstance(value, float) and not np.isfinite(value)
-                        else (f"{value:.10g}" if isinstance(value, float) else str(value).lower())
-                    )
-                    for key, value in row.items()
-                }
-            )
+            writer.writerow({key: _csv_field(value) for key, value in row.items()})
+
+
+def _in_range(row: dict, vmax: float) -> bool:
+    """A curve point at a finite speed in ``(0, vmax]``."""
+    return bool(np.isfinite(row["speed"])) and 0.0 < row["speed"] <= vmax
 
 
 def _pick(speeds: np.ndarray, vmax: float, n_rows: int) -> np.ndarray:
@@ -106,11 +109,7 @@ def summary_tables(method: str, rows: Sequence[dict], vmax: float, n_rows: int =
     if method != "vg":
         header += f" {'Re p':>11s}"
     for mode in dict.fromkeys(r["mode"] for r in rows):
-        mine = [
-            r
-            for r in rows
-            if r["mode"] == mode and np.isfinite(r["speed"]) and 0.0 < r["speed"] <= vmax
-        ]
+        mine = [r for r in rows if r["mode"] == mode and _in_range(r, vmax)]
         mine.sort(key=lambda r: r["speed"])
         lost = [r["speed"] for r in mine if not r["converged"]]
         mine = [r for r in mine if r["converged"]]
@@ -197,8 +196,6 @@ def mode_curves(
     out["summary"] = {
         "method": kind,
         "damping_convention": DAMPING_CONVENTION[kind],
-        "rows": [
-            r for r in rows if r["converged"] and np.isfinite(r["speed"]) and 0 < r["speed"] <= vmax
-        ],
+        "rows": [r for r in rows if r["converged"] and _in_range(r, vmax)],
     }
     return text
