@@ -2,8 +2,9 @@
 
 The subpackages are the layers, and each imports only those before it:
 ``aero`` and ``structure`` (the physics: Theodorsen's function, lag fits,
-thin-airfoil loads, the plate) -> ``models`` (the typical section, the section
-with camber modes, dimensional designs; each builds an
+thin-airfoil loads, the atmosphere, the plate, beam elements) -> ``models`` (the
+typical section, the section with camber modes, dimensional designs, the
+cantilever wing by strip theory; each builds an
 :class:`~jaxflutter.system.AeroelasticSystem`) -> :mod:`~jaxflutter.system`
 (the generic system every solver takes) -> ``solve`` (state space, certified
 onset, V-g, p-k, divergence, mode tracking, time domain) -> ``study`` (sweeps,
@@ -19,6 +20,7 @@ not imported here, so that importing the library does not load matplotlib.
 from importlib.metadata import PackageNotFoundError, version
 
 from . import _config  # noqa: F401  (turns on float64 before any array is made)
+from .aero.atmosphere import Atmosphere, isa
 from .aero.lags import (
     FIT8,
     JONES,
@@ -57,6 +59,8 @@ from .models.matrices import (
     structural_damping_matrix,
 )
 from .models.section import DOF_NAMES, RangeWarning, Section, parse_dofs, thin_plate_section
+from .models.wing import Wing, mode_fields, wing
+from .models.wing_design import WingDesign, read_wing_file, wing_from_dict
 from .solve.divergence import divergence_speed, divergence_speeds
 from .solve.flutter import (
     FlutterResult,
@@ -92,6 +96,14 @@ from .structure import (
 )
 from .study.constraints import design_ks_damping_constraint, ks_aggregate, ks_damping_constraint
 from .study.design_onset import DesignFlutter, design_divergence_speed, design_flutter
+from .study.wing import (
+    Envelope,
+    WingFlutter,
+    WingModes,
+    flutter_envelope,
+    wing_flutter,
+    wing_modes,
+)
 from .system import AeroelasticSystem, Model, as_system, linear_system
 
 try:
@@ -101,6 +113,20 @@ except PackageNotFoundError:  # a source tree on PYTHONPATH, not installed
 
 __all__ = [
     "__version__",
+    "Atmosphere",
+    "Envelope",
+    "Wing",
+    "WingDesign",
+    "WingFlutter",
+    "WingModes",
+    "flutter_envelope",
+    "isa",
+    "mode_fields",
+    "read_wing_file",
+    "wing",
+    "wing_flutter",
+    "wing_from_dict",
+    "wing_modes",
     "AeroelasticSystem",
     "CamberSection",
     "ChebyshevOperator",

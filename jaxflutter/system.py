@@ -368,3 +368,26 @@ def static_aero_stiffness(system: AeroelasticSystem) -> Float[Array, "n n"]:
     ``K - U^2 Q(0)`` is singular at the divergence speeds.
     """
     return -system.aero_stiffness + system.circulation @ system.downwash_displacement
+
+
+def merge_wake_channels(system: AeroelasticSystem) -> AeroelasticSystem:
+    """The same system with its wake channels merged into at most ``n``, for equal wake scales.
+
+    When every channel has the same semi-chord ratio the wake operator is one
+    linear operator applied channel by channel, so
+    ``F diag(C) (D q' + U E q) = C (F D q' + U F E q)``: ``n`` channels with
+    ``F = I``, ``D = F D`` and ``E = F E`` carry the same loads with fewer lag
+    states. The caller vouches that the scales are equal (only the first is
+    used); a system with ``c <= n`` channels is returned as it is.
+    """
+    n, c = system.n_dof, system.n_channels
+    if c <= n:
+        return system
+    scale = system.wake_scale[..., :1]
+    return dataclasses.replace(
+        system,
+        circulation=jnp.broadcast_to(jnp.eye(n), system.circulation.shape[:-1] + (n,)),
+        downwash_rate=system.circulation @ system.downwash_rate,
+        downwash_displacement=system.circulation @ system.downwash_displacement,
+        wake_scale=jnp.broadcast_to(scale, scale.shape[:-1] + (n,)),
+    )

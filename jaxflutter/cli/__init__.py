@@ -31,6 +31,7 @@ COMMANDS = (
     "simulate",
     "optimize",
     "convergence",
+    "wing",
 )
 
 

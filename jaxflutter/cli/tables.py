@@ -101,11 +101,23 @@ def _pick(speeds: np.ndarray, vmax: float, n_rows: int) -> np.ndarray:
     return np.unique(np.argmin(np.abs(speeds[:, None] - targets[None, :]), axis=0))
 
 
-def summary_tables(method: str, rows: Sequence[dict], vmax: float, n_rows: int = 10) -> str:
-    """The per-mode flutter summary as text, ``n_rows`` rows per mode within ``(0, vmax]``."""
+def summary_tables(
+    method: str,
+    rows: Sequence[dict],
+    vmax: float,
+    n_rows: int = 10,
+    *,
+    speed_label: str = "V*",
+    frequency_label: str = "omega",
+) -> str:
+    """The per-mode flutter summary as text, ``n_rows`` rows per mode within ``(0, vmax]``.
+
+    ``speed_label`` and ``frequency_label`` head the rows' ``speed`` and ``frequency``
+    columns (their units: the rows' own).
+    """
     lines = [f"flutter summary ({'V-g / k' if method == 'vg' else 'p-k'} method)"]
     lines.append(f"damping: {DAMPING_CONVENTION['vg' if method == 'vg' else 'pk']}")
-    header = f"  {'k':>10s} {'1/k':>10s} {'V*':>10s} {'g':>11s} {'omega':>10s}"
+    header = f"  {'k':>10s} {'1/k':>10s} {speed_label:>10s} {'g':>11s} {frequency_label:>10s}"
     if method != "vg":
         header += f" {'Re p':>11s}"
     for mode in dict.fromkeys(r["mode"] for r in rows):
@@ -129,7 +141,8 @@ def summary_tables(method: str, rows: Sequence[dict], vmax: float, n_rows: int =
             lines.append(text)
         if lost:
             lines.append(
-                f"  (not shown: {len(lost)} speeds from V* = {min(lost):.5g} where p-k lost this "
+                f"  (not shown: {len(lost)} speeds from {speed_label} = {min(lost):.5g} where p-k "
+                "lost this "
                 "mode: no oscillatory root of its own, e.g. a real (divergence) root pair)"
             )
     return "\n".join(lines)

@@ -134,7 +134,7 @@ def _normalise_shapes(shapes: Any) -> tuple[tuple[float, ...], ...]:
         if degree > MAX_CAMBER_MODES + 1:
             raise ValueError(f"{label} must have degree <= {MAX_CAMBER_MODES + 1}, got {degree}")
         out.append(tuple(float(c) for c in coefficients))
-    basis = _chebyshev_rows(tuple(out), 0.0)
+    basis = modal_chebyshev_rows(tuple(out), 0.0)
     singular = np.linalg.svd(basis, compute_uv=False)
     if basis.shape[0] > basis.shape[1] or singular[-1] < _INDEPENDENCE_TOLERANCE * singular[0]:
         raise ValueError(
@@ -148,19 +148,31 @@ def _degree(shapes: tuple[tuple[float, ...], ...]) -> int:
     return max(len(s) for s in shapes) - 1
 
 
-def _chebyshev_rows(shapes: tuple[tuple[float, ...], ...], a: Any) -> Any:
-    """Chebyshev coefficients of ``(1, x - a, phi_2, ...)``, ``(N + 2, degree + 1)``."""
-    size = _degree(shapes) + 1
-    camber = chebyshev_coefficients(np.array([np.pad(s, (0, size - len(s))) for s in shapes]), size)
-    rigid = np.zeros((2, size))
-    rigid[0, 0] = 1.0
-    rigid[1, 1] = 1.0
+def modal_degree(shapes: tuple[tuple[float, ...], ...]) -> int:
+    """Highest polynomial degree of ``(1, x - a, shapes...)`` for the loads (at least 2)."""
+    return max(2, _degree(shapes)) if shapes else 2
+
+
+def modal_chebyshev_rows(shapes: tuple[tuple[float, ...], ...], a: Any) -> Any:
+    """Chebyshev coefficients of ``(1, x - a, phi_2, ...)``, ``(..., N + 2, degree + 1)``.
+
+    ``degree`` is :func:`modal_degree`; a batched elastic axis ``a`` gives a batch of rows.
+    """
+    size = modal_degree(shapes) + 1
+    camber = (
+        chebyshev_coefficients(np.array([np.pad(s, (0, size - len(s))) for s in shapes]), size)
+        if shapes
+        else np.zeros((0, size))
+    )
+    unit = np.eye(size)
     if isinstance(a, float | int):
-        rigid[1, 0] = -a
-        return np.concatenate([rigid, camber])
+        pitch = unit[1] - a * unit[0]
+        return np.concatenate([unit[:1], pitch[None], camber])
     a = jnp.asarray(a, dtype=float)
-    pitch = jnp.zeros(size).at[1].set(1.0).at[0].set(-a)
-    return jnp.concatenate([jnp.asarray(rigid[:1]), pitch[None], jnp.asarray(camber)])
+    batch = a.shape
+    plunge = jnp.broadcast_to(unit[0], batch + (1, size))
+    pitch = (unit[1] - a[..., None] * unit[0])[..., None, :]
+    return jnp.concatenate([plunge, pitch, jnp.broadcast_to(camber, batch + camber.shape)], axis=-2)
 
 
 def _integral(power: np.ndarray) -> float:
@@ -435,7 +447,9 @@ class CamberSection:
             ],
             axis=-1,
         )
-        aero = modal_aero(s.kappa, _chebyshev_rows(s.camber_shapes, s.a), _degree(s.camber_shapes))
+        aero = modal_aero(
+            s.kappa, modal_chebyshev_rows(s.camber_shapes, s.a), modal_degree(s.camber_shapes)
+        )
         idx = s.indices
         mass = _select(full_mass, idx)
         stiffness = _select(stiffness, idx)

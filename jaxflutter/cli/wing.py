@@ -1,0 +1,309 @@
+"""``jaxflutter wing``: flutter of a cantilever wing with compliant ribs (strip theory).
+
+One flight condition (the design file's air), or with ``--envelope`` the
+matched-point flutter boundary over ISA altitudes. Without ``--design`` the
+built-in Goland wing is solved.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..models.wing_design import GOLAND, WingDesign, read_wing_file, wing_from_dict
+from ..solve.flutter import Kind, Status
+from ..study.wing import (
+    DEFAULT_WING_VMAX,
+    WING_METHODS,
+    flutter_envelope,
+    wing_flutter,
+    wing_modes,
+)
+from ._common import check_output, print_json
+from .tables import DAMPING_CONVENTION, curve_rows, summary_tables, write_csv
+
+_HZ = 1.0 / (2.0 * math.pi)
+
+
+def _mode_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _altitudes(text: str) -> np.ndarray:
+    parts = text.split(":")
+    try:
+        start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(
+            f"expected START:STOP:N (metres, metres, count), got {text!r}"
+        ) from None
+    if len(parts) != 3 or count < 1 or not 0 <= start <= 20000 or not 0 <= stop <= 20000:
+        raise argparse.ArgumentTypeError(
+            f"expected START:STOP:N with altitudes in [0, 20000] m and N >= 1, got {text!r}"
+        )
+    return np.linspace(start, stop, count)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "wing",
+        help="flutter of a cantilever wing with compliant ribs (strip theory, SI units)",
+        description=__doc__.split("\n\n")[0],
+    )
+    p.add_argument(
+        "--design",
+        metavar="TOML",
+        help="wing design file (tables [wing] [structure] [ribs] [air] [aero] [flight] "
+        "[model]; see the README); default: the built-in Goland wing",
+    )
+    p.add_argument(
+        "--method",
+        choices=WING_METHODS,
+        default="vg",
+        help="vg or pk (exact Theodorsen function) or statespace (Jones lags); default vg",
+    )
+    p.add_argument(
+        "--modes",
+        type=_mode_count,
+        default=None,
+        metavar="N",
+        help="in-vacuo bending-torsion modes kept, >= 1 (default: [model] modes, else 8)",
+    )
+    p.add_argument(
+        "--vmax",
+        type=float,
+        default=DEFAULT_WING_VMAX,
+        metavar="MS",
+        help=f"highest speed searched, m/s, > 0 (TAS; EAS with --envelope); "
+        f"default {DEFAULT_WING_VMAX:g}",
+    )
+    p.add_argument(
+        "--envelope",
+        type=_altitudes,
+        metavar="START:STOP:N",
+        help="matched-point flutter boundary at N ISA altitudes from START to STOP m",
+    )
+    p.add_argument("--plot", metavar="PNG", help="V-g/V-f plot (with --envelope: the boundary)")
+    p.add_argument("--mode-plot", metavar="PNG", help="the flutter mode on the 3-D wing")
+    p.add_argument("--gif", metavar="GIF", help="the flutter mode over one cycle, animated")
+    p.add_argument(
+        "--summary",
+        action="store_true",
+        help="print a flutter summary: per mode, V (m/s), g, f (Hz) and k over the speed range",
+    )
+    p.add_argument("--csv", metavar="CSV", help="write the V-g / V-f curves of every mode here")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(run=run)
+
+
+def _design(args: argparse.Namespace) -> WingDesign:
+    if args.design is None:
+        return wing_from_dict(GOLAND, "built-in Goland wing", modes=args.modes)
+    return read_wing_file(args.design, modes=args.modes)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (math.isfinite(args.vmax) and args.vmax > 0):
+        raise ValueError(f"--vmax must be a speed > 0 (m/s), got {args.vmax:g}")
+    if args.envelope is not None:
+        for option in ("mode_plot", "gif", "summary", "csv"):
+            if getattr(args, option):
+                raise ValueError(
+                    f"--{option.replace('_', '-')} is for one flight condition, not with --envelope"
+                )
+    check_output("--plot", args.plot, (".png", ".pdf", ".svg"))
+    check_output("--mode-plot", args.mode_plot, (".png", ".pdf", ".svg"))
+    check_output("--gif", args.gif, (".gif",))
+    check_output("--csv", args.csv, (".csv",))
+    design = _design(args)
+    if args.envelope is not None:
+        return _envelope(args, design)
+    return _one_condition(args, design)
+
+
+def _status_names(result) -> tuple[str, str]:
+    return Kind(int(result.kind)).name.lower(), Status(int(result.status)).name.lower()
+
+
+def _one_condition(args: argparse.Namespace, design: WingDesign) -> int:
+    wing = design.wing
+    result = wing_flutter(wing, args.method, args.vmax)
+    natural = np.asarray(wing_modes(wing).frequencies)
+    kind, status = _status_names(result)
+    speed = float(result.speed)
+    found = math.isfinite(speed)
+    out: dict = {
+        "design": design.where,
+        "method": args.method,
+        "speed_ms": speed if found else None,
+        "frequency_hz": float(result.frequency) * _HZ if found else None,
+        "frequency_rad_s": float(result.frequency) if found else None,
+        "reduced_frequency": float(result.reduced_frequency) if found else None,
+        "kind": kind,
+        "status": status,
+        "natural_frequencies_hz": [float(f) * _HZ for f in natural],
+        "vmax_ms": args.vmax,
+        "modes": wing.n_beam_modes,
+        "elements": wing.n_elements,
+        "camber_modes": wing.n_camber,
+        "air_density": float(wing.air_density),
+        "damping_convention": DAMPING_CONVENTION["vg" if args.method == "vg" else
+                                                 ("pk" if args.method == "pk" else "statespace")],
+        "reduced_frequency_reference": "root semi-chord",
+    }  # fmt: skip
+    curves = None
+    text = None
+    if args.plot or args.summary or args.csv:
+        curves = _curves(args, wing)
+    if args.summary or args.csv:
+        kind_name = "vg" if args.method == "vg" else "pk"
+        rows = _si_rows(curve_rows(kind_name, wing.dof_names, curves), wing)
+        if args.csv:
+            write_csv(args.csv, rows)
+            out["csv"] = args.csv
+        if args.summary:
+            text = summary_tables(kind_name, rows, args.vmax, speed_label="V (m/s)",
+                                  frequency_label="f (Hz)")  # fmt: skip
+            out["summary"] = text
+    if args.plot:
+        from ..plot.wing import plot_wing_vg
+
+        plot_wing_vg(curves, wing.dof_names, float(wing.speed_unit()),
+                     float(wing.frequency_unit()), result=result, vmax=args.vmax,
+                     title=f"{design.where}: {args.method}", path=args.plot)  # fmt: skip
+        out["plot"] = args.plot
+    if (args.mode_plot or args.gif) and found:
+        from ..plot.wing import animate_wing_mode, plot_wing_mode
+
+        title = f"{kind} mode, V = {speed:.1f} m/s, f = {float(result.frequency) * _HZ:.2f} Hz"
+        if args.mode_plot:
+            plot_wing_mode(wing, result.mode, title=title, path=args.mode_plot)
+            out["mode_plot"] = args.mode_plot
+        if args.gif:
+            animate_wing_mode(wing, result.mode, title=title, path=args.gif)
+            out["gif"] = args.gif
+    if args.json:
+        print_json(out)
+    else:
+        _print_condition(out, wing, text)
+    return 0 if status in ("converged", "no_crossing", "not_certified") else 1
+
+
+def _curves(args: argparse.Namespace, wing):
+    from ..solve.pk import pk_curves
+    from ..solve.vg import vg_curves
+
+    system = wing.to_system()
+    limit = args.vmax / float(wing.speed_unit())
+    if args.method == "vg":
+        return vg_curves(system, "exact", limit)
+    speeds = limit * np.arange(1, 81) / 80
+    return pk_curves(system, "exact", limit, speeds=speeds)
+
+
+def _si_rows(rows: list[dict], wing) -> list[dict]:
+    """Curve rows with speeds in m/s and frequencies in Hz."""
+    speed_unit = float(wing.speed_unit())
+    hz = float(wing.frequency_unit()) * _HZ
+    return [dict(r, speed=r["speed"] * speed_unit, frequency=r["frequency"] * hz) for r in rows]
+
+
+def _print_condition(out: dict, wing, summary: str | None) -> None:
+    print(f"wing: {out['design']}")
+    print(
+        f"  semi-span {float(wing.semi_span):g} m, {wing.n_elements} beam elements, "
+        f"{wing.n_beam_modes} bending-torsion modes, {wing.n_camber} camber modes per rib, "
+        f"air density {out['air_density']:g} kg/m^3"
+    )
+    hz = out["natural_frequencies_hz"]
+    shown = ", ".join(f"{f:.3f}" for f in hz[:8])
+    print(f"  in-vacuo natural frequencies (Hz): {shown}{', ...' if len(hz) > 8 else ''}")
+    print(f"flutter summary ({out['method']}):")
+    print(
+        f"  {'speed (m/s)':>12s} {'freq (Hz)':>10s} {'omega (rad/s)':>14s} {'k':>8s}  kind / status"
+    )
+    if out["speed_ms"] is None:
+        print(f"  {'-':>12s} {'-':>10s} {'-':>14s} {'-':>8s}  no onset up to {out['vmax_ms']:g} "
+              f"m/s / {out['status']}")  # fmt: skip
+    else:
+        print(
+            f"  {out['speed_ms']:12.3f} {out['frequency_hz']:10.4f} {out['frequency_rad_s']:14.4f} "
+            f"{out['reduced_frequency']:8.4f}  {out['kind']} / {out['status']}"
+        )
+    print(f"  damping: {out['damping_convention']}")
+    if summary:
+        print(summary)
+    for key in ("plot", "mode_plot", "gif", "csv"):
+        if key in out:
+            print(f"wrote {out[key]}")
+
+
+def _envelope(args: argparse.Namespace, design: WingDesign) -> int:
+    envelope = flutter_envelope(
+        design.wing, args.envelope, args.method, args.vmax, compressible=design.compressible
+    )
+    rows = []
+    for i, h in enumerate(np.asarray(envelope.altitude)):
+        tas = float(envelope.tas[i])
+        found = math.isfinite(tas)
+        rows.append(
+            {
+                "altitude_m": float(h),
+                "tas_ms": tas if found else None,
+                "eas_ms": float(envelope.eas[i]) if found else None,
+                "mach": float(envelope.mach[i]) if found else None,
+                "frequency_hz": float(envelope.frequency[i]) * _HZ if found else None,
+                "kind": Kind(int(envelope.kind[i])).name.lower(),
+                "status": Status(int(envelope.status[i])).name.lower(),
+            }
+        )
+    dive = design.dive_speed_eas
+    out = {
+        "design": design.where,
+        "method": args.method,
+        "compressible": design.compressible,
+        "vmax_eas_ms": args.vmax,
+        "atmosphere": "ISA, geopotential altitude",
+        "envelope": rows,
+    }
+    if dive is not None:
+        out["dive_speed_eas_ms"] = dive
+        out["margin"] = 1.15
+        speeds = [r["eas_ms"] for r in rows if r["eas_ms"] is not None]
+        out["margin_met"] = bool(all(s >= 1.15 * dive for s in speeds)) and len(speeds) == len(rows)
+    if args.plot:
+        from ..plot.wing import plot_flutter_boundary
+
+        plot_flutter_boundary(
+            envelope, dive, title=f"{design.where}: {args.method}", path=args.plot
+        )
+        out["plot"] = args.plot
+    if args.json:
+        print_json(out)
+    else:
+        print(f"matched-point flutter boundary: {design.where} ({args.method}, ISA)")
+        print(f"  {'alt (m)':>8s} {'TAS (m/s)':>10s} {'EAS (m/s)':>10s} {'Mach':>7s} "
+              f"{'f (Hz)':>8s}  kind / status")  # fmt: skip
+        for r in rows:
+            if r["tas_ms"] is None:
+                print(f"  {r['altitude_m']:8.0f} {'-':>10s} {'-':>10s} {'-':>7s} {'-':>8s}  "
+                      f"{r['kind']} / {r['status']}")  # fmt: skip
+            else:
+                print(f"  {r['altitude_m']:8.0f} {r['tas_ms']:10.2f} {r['eas_ms']:10.2f} "
+                      f"{r['mach']:7.3f} {r['frequency_hz']:8.3f}  "
+                      f"{r['kind']} / {r['status']}")  # fmt: skip
+        if dive is not None:
+            verdict = "met" if out["margin_met"] else "NOT met"
+            print(f"  V_D = {dive:g} m/s EAS: margin 1.15 V_D = {1.15 * dive:g} m/s {verdict}")
+        if args.plot:
+            print(f"wrote {args.plot}")
+    bad = [r for r in rows if r["status"] not in ("converged", "no_crossing", "not_certified")]
+    return 1 if bad else 0
