@@ -267,3 +267,93 @@ __all__ = ["main", "plot_history", "run"]
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def run_wing(args: argparse.Namespace) -> int:
+    """``optimize`` of a wing file: minimum rib mass over the envelope (:mod:`opt.wing_sizing`)."""
+    from jaxflutter.cli._common import altitude_range
+    from jaxflutter.models.wing_design import read_wing_file
+
+    from .wing_sizing import minimum_rib_mass_jit
+
+    design = read_wing_file(args.design)
+    wing = design.wing
+    if wing.camber_source != "ribs":
+        raise ValueError(
+            f"--design: {args.design}: rib sizing needs [ribs] plates (thickness, "
+            "youngs_modulus, poisson_ratio, density, pitch), not camber_frequency_hz"
+        )
+    dive = args.vdesign if args.vdesign is not None else design.dive_speed_eas
+    if not dive > 0:
+        raise ValueError(f"--vdesign must be a dive speed in m/s EAS > 0, got {dive:g}")
+    if not args.margin >= 0:
+        raise ValueError(f"--margin must be >= 0, got {args.margin:g}")
+    try:
+        altitudes = altitude_range(args.envelope)
+    except argparse.ArgumentTypeError as err:
+        raise ValueError(f"--envelope: {err}") from None
+    t0 = float(np.max(np.asarray(wing.rib_thickness)))
+    lo = args.tmin if args.tmin is not None else t0 / 4
+    hi = args.tmax if args.tmax is not None else 4 * t0
+    if not 0 < lo < hi:
+        raise ValueError(f"rib thickness bounds must satisfy 0 < tmin < tmax, got {lo:g}, {hi:g}")
+    options = SizingOptions(
+        tolerance=args.tolerance,
+        constraint_tolerance=args.tolerance,
+        max_iterations=args.max_iterations,
+    )
+    if not args.quiet:
+        print(
+            f"rib sizing {args.design}: V_D {dive:g} m/s EAS, margin {args.margin:g}, "
+            f"{altitudes.size} altitudes {altitudes[0]:g}..{altitudes[-1]:g} m, rib thickness "
+            f"in [{lo * 1e3:g}, {hi * 1e3:g}] mm at {np.size(wing.rib_thickness)} stations "
+            "(KS damping constraint); compiling and solving...",
+            file=sys.stderr,
+            flush=True,
+        )
+    start = time.perf_counter()
+    result = jax.block_until_ready(
+        minimum_rib_mass_jit(wing, altitudes, dive, (lo, hi), args.margin, options=options)
+    )
+    elapsed = time.perf_counter() - start
+    status = OptStatus(int(result.status)).name.lower()
+    thickness = np.asarray(result.thickness)
+    rows = [
+        {"altitude_m": float(h), "flutter_eas_ms": _finite(v), "margin": _finite(c)}
+        for h, v, c in zip(
+            altitudes, np.asarray(result.flutter_eas), np.asarray(result.margins), strict=True
+        )  # fmt: skip
+    ]
+    out = {
+        "status": status,
+        "rib_thickness_m": thickness.tolist(),
+        "rib_mass_kg": float(result.rib_mass),
+        "dive_speed_eas_ms": dive,
+        "margin": args.margin,
+        "required_eas_ms": (1 + args.margin) * dive,
+        "envelope": rows,
+        "flutter_status": Status(int(result.flutter_status)).name.lower(),
+        "constraint": float(result.constraint),
+        "constraint_kind": "ks damping ratio (Jones lags), checked by V-g (exact C(k))",
+        "stationarity": float(result.stationarity),
+        "violation": float(result.violation),
+        "iterations": int(result.iterations),
+        "evaluations": int(result.evaluations),
+        "seconds": elapsed,
+        "design_file": args.design,
+        "thickness_bounds_m": [lo, hi],
+    }
+    if args.json:
+        print_json(out)
+    else:
+        print(f"status: {status} ({out['iterations']} iterations, {out['evaluations']} solves, "
+              f"{elapsed:.1f} s)")  # fmt: skip
+        print("rib thickness (mm, root to tip): " + ", ".join(f"{t * 1e3:.3f}" for t in thickness))
+        print(f"rib mass: {out['rib_mass_kg']:.4f} kg")
+        print(f"required: V_F >= {out['required_eas_ms']:g} m/s EAS at every altitude")
+        for r in rows:
+            v, c = r["flutter_eas_ms"], r["margin"]
+            shown = f"{v:.2f} m/s EAS (margin {c:+.4f})" if v is not None else "none in range"
+            print(f"  {r['altitude_m']:8.0f} m: flutter {shown}")
+        print(f"KKT: stationarity {out['stationarity']:.2e}, violation {out['violation']:.2e}")
+    return 0 if status == "converged" else 1

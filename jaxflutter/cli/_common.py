@@ -444,3 +444,19 @@ def lags_from_name(name: str):
 def positive_speed(name: str, value: float) -> float:
     """``value`` if it is a finite speed ``V/(b omega_alpha) > 0``, else ``ValueError``."""
     return check_positive(name, value, "a speed V/(b omega_alpha)")
+
+
+def altitude_range(text: str) -> np.ndarray:
+    """``START:STOP:N``: N altitudes (m) from START to STOP, inside the ISA's 0 .. 20000 m."""
+    parts = text.split(":")
+    try:
+        start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(
+            f"expected START:STOP:N (metres, metres, count), got {text!r}"
+        ) from None
+    if len(parts) != 3 or count < 1 or not 0 <= start <= 20000 or not 0 <= stop <= 20000:
+        raise argparse.ArgumentTypeError(
+            f"expected START:STOP:N with altitudes in [0, 20000] m and N >= 1, got {text!r}"
+        )
+    return np.linspace(start, stop, count)

@@ -19,9 +19,25 @@ MAX_ITERATIONS = 100_000
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``optimize`` options (shared with ``python -m opt.cli``)."""
-    parser.add_argument("--design", required=True, metavar="TOML", help="design file")
     parser.add_argument(
-        "--vdesign", type=finite_float, required=True, help="design speed V_design in m/s, > 0"
+        "--design",
+        required=True,
+        metavar="TOML",
+        help="design file: a section (sizes its plate thickness) or a wing with [ribs] plates "
+        "(sizes the rib thickness at every station over the flight envelope)",
+    )
+    parser.add_argument(
+        "--vdesign",
+        type=finite_float,
+        default=None,
+        help="design speed in m/s, > 0: V_design of a section (required); for a wing the "
+        "dive speed V_D in m/s EAS (default: the file's [flight] dive_speed_eas)",
+    )
+    parser.add_argument(
+        "--envelope",
+        default="0:12000:4",
+        metavar="START:STOP:N",
+        help="wing only: the ISA altitudes (m) the margin must hold at (default 0:12000:4)",
     )
     parser.add_argument(
         "--margin",
@@ -73,6 +89,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress display on stderr")
 
 
+def _is_wing_file(path: str) -> bool:
+    """A design file with a ``[wing]`` table (a wing); else a section design file."""
+    import tomllib
+
+    try:
+        with open(path, "rb") as f:
+            return "wing" in tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError):
+        return False  # the section reader reports the file's problem
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "optimize", help="minimum-mass sizing of a design file against flutter (needs opt)"
@@ -93,10 +120,21 @@ def run(args: argparse.Namespace) -> int:
     if not 0 < args.tolerance < 1:
         raise ValueError(f"--tolerance must be in (0, 1), got {args.tolerance:g}")
     check_output("--plot", args.plot)  # before the sizing loop, not after it
-    try:  # the file's messages name its fields; the user typed --design
-        read_design_file(args.design)
-    except ValueError as err:
-        raise ValueError(f"--design: {err}") from None
+    if _is_wing_file(args.design):
+        from ..models.wing_design import read_wing_file
+
+        design = read_wing_file(args.design)
+        if args.vdesign is None and design.dive_speed_eas is None:
+            raise ValueError(
+                "--vdesign: give the dive speed V_D (m/s EAS) or [flight] dive_speed_eas"
+            )
+    else:
+        if args.vdesign is None:
+            raise ValueError("--vdesign: the design speed V_design (m/s) is required")
+        try:  # the file's messages name its fields; the user typed --design
+            read_design_file(args.design)
+        except ValueError as err:
+            raise ValueError(f"--design: {err}") from None
     try:
         impl = importlib.import_module("opt.cli")
     except ModuleNotFoundError as err:
@@ -106,4 +144,6 @@ def run(args: argparse.Namespace) -> int:
             "optimize needs the 'opt' package (the optimisation layer shipped with "
             "jaxflutter's source; install the project, e.g. pip install -e .)"
         ) from None
+    if _is_wing_file(args.design):
+        return int(impl.run_wing(args) or 0)
     return int(impl.run(args) or 0)

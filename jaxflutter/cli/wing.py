@@ -21,7 +21,7 @@ from ..study.wing import (
     wing_flutter,
     wing_modes,
 )
-from ._common import check_output, print_json
+from ._common import altitude_range, check_output, print_json
 from .tables import DAMPING_CONVENTION, curve_rows, summary_tables, write_csv
 
 _HZ = 1.0 / (2.0 * math.pi)
@@ -35,21 +35,6 @@ def _mode_count(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
-
-
-def _altitudes(text: str) -> np.ndarray:
-    parts = text.split(":")
-    try:
-        start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-    except (ValueError, IndexError):
-        raise argparse.ArgumentTypeError(
-            f"expected START:STOP:N (metres, metres, count), got {text!r}"
-        ) from None
-    if len(parts) != 3 or count < 1 or not 0 <= start <= 20000 or not 0 <= stop <= 20000:
-        raise argparse.ArgumentTypeError(
-            f"expected START:STOP:N with altitudes in [0, 20000] m and N >= 1, got {text!r}"
-        )
-    return np.linspace(start, stop, count)
 
 
 def register(sub) -> None:
@@ -87,7 +72,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--envelope",
-        type=_altitudes,
+        type=altitude_range,
         metavar="START:STOP:N",
         help="matched-point flutter boundary at N ISA altitudes from START to STOP m",
     )
@@ -129,6 +114,12 @@ def run(args: argparse.Namespace) -> int:
     return _one_condition(args, design)
 
 
+def _damping_convention(method: str) -> str:
+    """The section's statement of the damping convention, in the wing file's terms."""
+    text = DAMPING_CONVENTION[method]
+    return text.replace("--gs", "[structure] structural_damping")
+
+
 def _status_names(result) -> tuple[str, str]:
     return Kind(int(result.kind)).name.lower(), Status(int(result.status)).name.lower()
 
@@ -155,8 +146,7 @@ def _one_condition(args: argparse.Namespace, design: WingDesign) -> int:
         "elements": wing.n_elements,
         "camber_modes": wing.n_camber,
         "air_density": float(wing.air_density),
-        "damping_convention": DAMPING_CONVENTION["vg" if args.method == "vg" else
-                                                 ("pk" if args.method == "pk" else "statespace")],
+        "damping_convention": _damping_convention(args.method),
         "reduced_frequency_reference": "root semi-chord",
     }  # fmt: skip
     curves = None
