@@ -133,6 +133,11 @@ def test_stiff_wing_is_the_camber_alone_section():
     assert int(r.kind) == Kind.FLUTTER
     assert float(r.speed) == pytest.approx(v_star * omega_delta * b, rel=1e-5)
     assert float(r.reduced_frequency) == pytest.approx(k_f, rel=1e-5)
+    # and diverges at the camber-alone V_D* = sqrt(6 r_delta^2 / kappa) (paper Eq. 19)
+    from jaxflutter.solve.divergence import divergence_speed
+
+    v_div = float(divergence_speed(stiff.to_system())) * float(stiff.speed_unit())
+    assert v_div == pytest.approx(math.sqrt(6 * 4 / 45 / kappa) * omega_delta * b, rel=1e-5)
 
 
 def _fd(fun, w: Wing, name: str, i: int, h: float = 1e-5):

@@ -290,6 +290,10 @@ def _envelope(args: argparse.Namespace, design: WingDesign) -> int:
                 print(f"  {r['altitude_m']:8.0f} {r['tas_ms']:10.2f} {r['eas_ms']:10.2f} "
                       f"{r['mach']:7.3f} {r['frequency_hz']:8.3f}  "
                       f"{r['kind']} / {r['status']}")  # fmt: skip
+        fast = [r for r in rows if r["mach"] is not None and r["mach"] > 0.8]
+        if fast:
+            print(f"  note: flutter Mach > 0.8 at {len(fast)} altitudes: strip theory with "
+                  "incompressible or Prandtl-Glauert loads is outside its range there")  # fmt: skip
         if dive is not None:
             verdict = "met" if out["margin_met"] else "NOT met"
             print(f"  V_D = {dive:g} m/s EAS: margin 1.15 V_D = {1.15 * dive:g} m/s {verdict}")

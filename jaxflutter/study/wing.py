@@ -215,7 +215,9 @@ def flutter_envelope(
     Args:
         wing: the wing (its ``air_density`` and ``mach`` are replaced per altitude).
         altitudes: geopotential altitudes (m), in ``[0, 20000]``, ``(h,)``.
-        method, vmax, solver: as :func:`wing_flutter` (``vmax`` in TAS, m/s).
+        method, solver: as :func:`wing_flutter`.
+        vmax: highest equivalent airspeed searched (m/s EAS): ``vmax sqrt(rho_0 / rho)``
+            in TAS at each altitude.
         compressible: match the Prandtl-Glauert Mach number to the flutter speed.
     """
     _check_method(method)
@@ -225,7 +227,8 @@ def flutter_envelope(
 
     def one(density: Array, sound: Array) -> tuple[Array, ...]:
         at_altitude = wing.replace(air_density=density, mach=jnp.zeros(()))
-        result = wing_flutter(at_altitude, method, vmax, **solver)
+        vmax_tas = jnp.asarray(vmax, dtype=float) * jnp.sqrt(SEA_LEVEL_DENSITY / density)
+        result = wing_flutter(at_altitude, method, vmax_tas, **solver)
         settled = jnp.asarray(True)
         if compressible:
             for _ in range(MATCH_ITERATIONS):
@@ -233,7 +236,7 @@ def flutter_envelope(
                     jnp.isfinite(result.speed), jnp.minimum(result.speed / sound, 0.95), 0.0
                 )
                 previous = result.speed
-                result = wing_flutter(at_altitude.replace(mach=mach), method, vmax, **solver)
+                result = wing_flutter(at_altitude.replace(mach=mach), method, vmax_tas, **solver)
             change = jnp.abs(result.speed - previous)
             settled = ~jnp.isfinite(result.speed) | (change <= MATCH_TOLERANCE * result.speed)
         status = jnp.where(
