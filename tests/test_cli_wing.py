@@ -56,12 +56,14 @@ def test_builtin_is_the_example_file(capsys):
 
 
 def test_text_output_and_files(capsys, tmp_path):
-    png, mode, gif, csv = (tmp_path / n for n in ("vg.png", "mode.png", "mode.gif", "vg.csv"))
+    names = ("vg.png", "mode.png", "mode.gif", "vg.csv", "natural.png")
+    png, mode, gif, csv, natural = (tmp_path / n for n in names)
     code, out, _ = run_cli(capsys, "wing", "--plot", str(png), "--mode-plot", str(mode),
-                           "--gif", str(gif), "--csv", str(csv), "--summary")  # fmt: skip
+                           "--gif", str(gif), "--csv", str(csv), "--summary",
+                           "--natural-plot", str(natural))  # fmt: skip
     assert code == 0
     assert "flutter / converged" in out and "mode mode2" in out and "f (Hz)" in out
-    for path in (png, mode, gif, csv):
+    for path in (png, mode, gif, csv, natural):
         assert path.stat().st_size > 1000
     assert csv.read_text().splitlines()[0].startswith("method,mode,speed")
 

@@ -80,6 +80,9 @@ def register(sub) -> None:
     p.add_argument("--mode-plot", metavar="PNG", help="the flutter mode on the 3-D wing")
     p.add_argument("--gif", metavar="GIF", help="the flutter mode over one cycle, animated")
     p.add_argument(
+        "--natural-plot", metavar="PNG", help="the lowest in-vacuo mode shapes along the span"
+    )
+    p.add_argument(
         "--summary",
         action="store_true",
         help="print a flutter summary: per mode, V (m/s), g, f (Hz) and k over the speed range",
@@ -99,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.vmax) and args.vmax > 0):
         raise ValueError(f"--vmax must be a speed > 0 (m/s), got {args.vmax:g}")
     if args.envelope is not None:
-        for option in ("mode_plot", "gif", "summary", "csv"):
+        for option in ("mode_plot", "gif", "summary", "csv", "natural_plot"):
             if getattr(args, option):
                 raise ValueError(
                     f"--{option.replace('_', '-')} is for one flight condition, not with --envelope"
@@ -107,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
     check_output("--plot", args.plot, (".png", ".pdf", ".svg"))
     check_output("--mode-plot", args.mode_plot, (".png", ".pdf", ".svg"))
     check_output("--gif", args.gif, (".gif",))
+    check_output("--natural-plot", args.natural_plot, (".png", ".pdf", ".svg"))
     check_output("--csv", args.csv, (".csv",))
     design = _design(args)
     if args.envelope is not None:
@@ -127,7 +131,8 @@ def _status_names(result) -> tuple[str, str]:
 def _one_condition(args: argparse.Namespace, design: WingDesign) -> int:
     wing = design.wing
     result = wing_flutter(wing, args.method, args.vmax)
-    natural = np.asarray(wing_modes(wing).frequencies)
+    modes = wing_modes(wing)
+    natural = np.asarray(modes.frequencies)
     kind, status = _status_names(result)
     speed = float(result.speed)
     found = math.isfinite(speed)
@@ -170,6 +175,11 @@ def _one_condition(args: argparse.Namespace, design: WingDesign) -> int:
                      float(wing.frequency_unit()), result=result, vmax=args.vmax,
                      title=f"{design.where}: {args.method}", path=args.plot)  # fmt: skip
         out["plot"] = args.plot
+    if args.natural_plot:
+        from ..plot.wing import plot_natural_modes
+
+        plot_natural_modes(modes, title=f"{design.where}: in-vacuo modes", path=args.natural_plot)
+        out["natural_plot"] = args.natural_plot
     if (args.mode_plot or args.gif) and found:
         from ..plot.wing import animate_wing_mode, plot_wing_mode
 
@@ -231,7 +241,7 @@ def _print_condition(out: dict, wing, summary: str | None) -> None:
     print(f"  damping: {out['damping_convention']}")
     if summary:
         print(summary)
-    for key in ("plot", "mode_plot", "gif", "csv"):
+    for key in ("plot", "mode_plot", "gif", "natural_plot", "csv"):
         if key in out:
             print(f"wrote {out[key]}")
 

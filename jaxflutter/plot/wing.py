@@ -25,7 +25,13 @@ from numpy.polynomial import polynomial as _poly  # noqa: E402
 from ..models.wing import Wing, mode_fields  # noqa: E402
 from ..solve.flutter import Kind  # noqa: E402
 
-__all__ = ["plot_wing_vg", "plot_flutter_boundary", "plot_wing_mode", "animate_wing_mode"]
+__all__ = [
+    "plot_wing_vg",
+    "plot_flutter_boundary",
+    "plot_natural_modes",
+    "plot_wing_mode",
+    "animate_wing_mode",
+]
 
 #: The usual flutter margin over the design dive speed (15 %).
 FLUTTER_MARGIN = 1.15
@@ -129,6 +135,52 @@ def plot_flutter_boundary(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     ax.set_title(title or "matched-point flutter boundary", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_natural_modes(
+    modes,
+    *,
+    n_modes: int = 4,
+    title: str | None = None,
+    path: str | os.PathLike | None = None,
+) -> Figure:
+    """The lowest in-vacuo mode shapes along the span: bending, twist and camber.
+
+    Args:
+        modes: :func:`~jaxflutter.study.wing.wing_modes`' result.
+        n_modes: how many modes to draw (the lowest).
+        title, path: figure title; where to save it.
+    """
+    y = np.asarray(modes.node_y)
+    n = min(n_modes, int(np.shape(modes.frequencies)[0]))
+    n_camber = int(np.shape(modes.camber)[1])
+    rows = 3 if n_camber else 2
+    fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(7.0, 2.6 * rows))
+    colours = plt.get_cmap("tab10")
+    for j in range(n):
+        w = np.asarray(modes.deflection[j])
+        theta = np.asarray(modes.twist[j])
+        camber = np.asarray(modes.camber[j, 0]) if n_camber else np.zeros_like(w)
+        # Unit peak over the three fields, sign so that the largest entry is positive.
+        fields = np.concatenate([w, theta, camber])
+        peak = fields[np.argmax(np.abs(fields))]
+        label = f"mode {j + 1}: {float(modes.frequencies[j]) / (2 * np.pi):.2f} Hz"
+        axes[0].plot(y, w / peak, color=colours(j), label=label)
+        axes[1].plot(y, theta / peak, color=colours(j))
+        if n_camber:
+            axes[2].plot(y, camber / peak, color=colours(j))
+    axes[0].set_ylabel("bending $w$")
+    axes[1].set_ylabel(r"twist $\theta$")
+    if n_camber:
+        axes[2].set_ylabel(r"camber $\delta$")
+    axes[-1].set_xlabel("span (m)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.axhline(0.0, color="0.3", lw=0.6)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[0].set_title(title or "in-vacuo modes (scaled to a unit peak)", fontsize=11)
     fig.tight_layout()
     return _save(fig, path)
 
