@@ -67,7 +67,7 @@ from .camber_section import (
 )
 from .matrices import modal_aero, modal_hysteretic_damping, modal_mass, modal_viscous_damping
 
-__all__ = ["Wing", "wing", "mode_fields", "STATION_FIELDS"]
+__all__ = ["Wing", "wing", "generalized_modes", "mode_fields", "STATION_FIELDS"]
 
 #: Spanwise fields given at equally spaced stations from root to tip (a scalar is uniform).
 STATION_FIELDS = (
@@ -388,7 +388,9 @@ class Wing:
         beam = np.asarray(tables.beam_dofs)
         camber = np.asarray(tables.camber_dofs)
         stiffness = fe["stiffness"] / self.frequency_unit() ** 2
-        shapes, values = _beam_modes(fe["mass"][np.ix_(beam, beam)], stiffness[np.ix_(beam, beam)])
+        shapes, values = generalized_modes(
+            fe["mass"][np.ix_(beam, beam)], stiffness[np.ix_(beam, beam)]
+        )
         nb = self.n_beam_modes
         basis = jnp.zeros((beam.size + camber.size, nb + camber.size))
         basis = basis.at[beam, :nb].set(shapes[:, :nb])
@@ -446,8 +448,12 @@ def _at_points(values: ArrayLike, tables: BeamTables) -> Array:
     return values @ interpolation.T
 
 
-def _beam_modes(mass: Array, stiffness: Array) -> tuple[Array, Array]:
-    """Mass-normalised modes and eigenvalues of ``K phi = lambda M phi``, ascending."""
+def generalized_modes(mass: Array, stiffness: Array) -> tuple[Array, Array]:
+    """Mass-normalised modes (columns) and eigenvalues of ``K phi = lambda M phi``, ascending.
+
+    Cholesky of ``M`` and a symmetric ``eigh``: differentiable where the eigenvalues
+    are distinct.
+    """
     factor = jnp.linalg.cholesky(0.5 * (mass + mass.T))
     half = jax.scipy.linalg.solve_triangular(factor, stiffness, lower=True)
     reduced = jax.scipy.linalg.solve_triangular(factor, half.T, lower=True)

@@ -21,7 +21,7 @@ from jaxtyping import Array, ArrayLike, Complex, Float, Int
 from .._checks import check_range
 from ..aero.atmosphere import SEA_LEVEL_DENSITY, isa
 from ..aero.lags import JONES, LagApproximation
-from ..models.wing import Wing, mode_fields
+from ..models.wing import Wing, generalized_modes, mode_fields
 from ..solve.flutter import Kind, Status, flutter_speed
 from ..solve.pk import DEFAULT_PK_OPTIONS, PKOptions, pk_flutter
 from ..solve.vg import DEFAULT_VG_OPTIONS, VGOptions, vg_flutter
@@ -151,11 +151,8 @@ class WingModes(NamedTuple):
 def wing_modes(wing: Wing) -> WingModes:
     """Natural frequencies and mode shapes of the wing's structure (all of its coordinates)."""
     system = wing.validate().to_system()
-    factor = jnp.linalg.cholesky(system.mass)
-    half = jax.scipy.linalg.solve_triangular(factor, system.stiffness, lower=True)
-    reduced = jax.scipy.linalg.solve_triangular(factor, half.T, lower=True)
-    values, vectors = jnp.linalg.eigh(0.5 * (reduced + reduced.T))
-    coordinates = jax.scipy.linalg.solve_triangular(factor.T, vectors, lower=False).T
+    vectors, values = generalized_modes(system.mass, system.stiffness)
+    coordinates = vectors.T
     node_y, deflection, twist, camber = mode_fields(wing, coordinates)
     return WingModes(
         frequencies=jnp.sqrt(jnp.maximum(values, 0.0)) * wing.frequency_unit(),
