@@ -304,3 +304,22 @@ def test_ribs_need_one_source():
         wing(**GOLAND, camber_modes=1)
     with pytest.raises(ValueError, match="camber_frequency"):
         wing(**GOLAND, camber_modes=2, camber_frequency=[100.0, 200.0, 300.0])
+
+
+def test_lift_corrections_scale_the_circulatory_load(goland):
+    """Consistency check: Prandtl-Glauert at M = 0.6 is a lift-slope factor of 1/0.8, and a
+    spanwise factor scales each strip's circulation column by its value there."""
+    from jaxflutter.structure.beam import beam_tables
+
+    pg = goland.replace(mach=jnp.asarray(0.6)).to_system()
+    slope = goland.replace(lift_slope_factor=jnp.array([1.25])).to_system()
+    np.testing.assert_allclose(np.asarray(pg.downwash_rate), np.asarray(slope.downwash_rate),
+                               rtol=1e-12, atol=1e-14)  # fmt: skip
+    base = goland.replace(uniform_chord=False).to_system()
+    tip_loss = goland.replace(uniform_chord=False, lift_slope_factor=jnp.array([1.0, 0.5]))
+    factor = 1.0 - 0.5 * beam_tables(goland.n_elements).eta
+    np.testing.assert_allclose(np.asarray(tip_loss.to_system().circulation),
+                               np.asarray(base.circulation) * factor[None, :], rtol=1e-12,
+                               atol=1e-14)  # fmt: skip
+    np.testing.assert_allclose(np.asarray(tip_loss.to_system().apparent_mass),
+                               np.asarray(base.apparent_mass), rtol=1e-12)  # fmt: skip
