@@ -276,12 +276,15 @@ def run_wing(args: argparse.Namespace) -> int:
 
     from .wing_sizing import minimum_rib_mass_jit
 
+    if args.plot:
+        raise ValueError("--plot: the history plot is for section designs, not wing files")
     design = read_wing_file(args.design)
     wing = design.wing
-    if wing.camber_source != "ribs":
+    if wing.n_camber == 0 or wing.camber_source != "ribs":
+        given = "no [ribs] table" if wing.n_camber == 0 else "ribs given by camber_frequency_hz"
         raise ValueError(
             f"--design: {args.design}: rib sizing needs [ribs] plates (thickness, "
-            "youngs_modulus, poisson_ratio, density, pitch), not camber_frequency_hz"
+            f"youngs_modulus, poisson_ratio, density, pitch); the file has {given}"
         )
     dive = args.vdesign if args.vdesign is not None else design.dive_speed_eas
     if not dive > 0:

@@ -166,3 +166,33 @@ def test_rib_plate_width_fraction(tmp_path):
     w = read_wing_file(path).wing
     assert float(w.rib_width_fraction) == pytest.approx(0.25)
     assert w.camber_source == "ribs"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("--design", str(EXAMPLES / "goland.toml")), "no [ribs] table"),
+        (("--design", str(EXAMPLES / "goland_ribs.toml"), "--plot", "h.png"), "--plot"),
+        (("--design", str(EXAMPLES / "goland_ribs.toml"), "--envelope", "0:9e9:2"), "--envelope"),
+    ],
+)
+def test_optimize_wing_bad_input(capsys, args, message):
+    code, out, err = run_cli(capsys, "optimize", "--quiet", *args)
+    assert code == 2 and out == ""
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_optimize_wing_two_stations(capsys, tmp_path):
+    """A two-station rib sizing from the command line meets the margin at every altitude
+    (checked by the V-g flutter speed it reports)."""
+    path = _goland_file(tmp_path, structure__structural_damping=0.02,
+                        ribs__thickness=[0.015, 0.015], ribs__youngs_modulus=70e9, ribs__poisson_ratio=0.3, ribs__density=2700.0,
+                        ribs__pitch=0.4, ribs__width=0.1, model__elements=6, model__modes=4,
+                        flight__dive_speed_eas=100.0)  # fmt: skip
+    code, out, _ = run_cli(capsys, "optimize", "--design", str(path), "--envelope", "0:8000:2",
+                           "--tolerance", "1e-6", "--quiet", "--json")  # fmt: skip
+    r = json.loads(out)
+    assert code == 0 and r["status"] == "converged"
+    assert len(r["rib_thickness_m"]) == 2 and r["rib_mass_kg"] > 0
+    assert all(row["margin"] >= -1e-3 for row in r["envelope"])

@@ -61,14 +61,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--aero",
         default="fit",
         choices=("fit", "jones"),
-        help="wake model (default fit: high-order Wagner lag fit; jones: two-term)",
+        help="section only: wake model (default fit: high-order Wagner lag fit; jones: two-term)",
     )
     parser.add_argument(
         "--constraint",
         default="flutter",
         choices=("flutter", "ks"),
-        help="flutter: V_F >= V_required (default); ks: KS-aggregated damping ratios "
-        "over (0, V_required] plus divergence (for mode switches, hump modes)",
+        help="section only: flutter: V_F >= V_required (default); ks: KS-aggregated damping "
+        "ratios over (0, V_required] plus divergence (for mode switches, hump modes); a "
+        "wing is always sized with the KS damping constraint",
     )
     parser.add_argument(
         "--tolerance",
@@ -83,7 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"iteration cap, in [1, {MAX_ITERATIONS}] (default 150)",
     )
     parser.add_argument(
-        "--plot", metavar="PNG", help="draw the history (thickness, mass, V_F) to PNG"
+        "--plot", metavar="PNG", help="section only: draw the history (thickness, mass, V_F)"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no progress display on stderr")

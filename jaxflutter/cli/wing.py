@@ -41,7 +41,9 @@ def register(sub) -> None:
     p = sub.add_parser(
         "wing",
         help="flutter of a cantilever wing with compliant ribs (strip theory, SI units)",
-        description=__doc__.split("\n\n")[0],
+        description="Flutter of a cantilever wing with compliant ribs (strip theory on a beam, "
+        "SI units): one flight condition, or the matched-point boundary over ISA altitudes "
+        "with --envelope. Without --design, the built-in Goland wing.",
     )
     p.add_argument(
         "--design",
