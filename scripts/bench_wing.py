@@ -27,10 +27,15 @@ import jaxflutter as jf
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+from wing_reference import GOLAND as GOLAND_WING  # noqa: E402
 from wing_reference import UniformWing  # noqa: E402
 
-GOLAND = dict(semi_span=6.096, semi_chord=0.9144, elastic_axis=-0.34, mass_per_span=35.71,
-              cg_offset=0.2, inertia_per_span=8.64)  # fmt: skip
+GOLAND = {
+    k: v
+    for k, v in GOLAND_WING.items()
+    if k
+    in ("semi_span", "semi_chord", "elastic_axis", "mass_per_span", "cg_offset", "inertia_per_span")
+}
 
 
 def flutter_and_gradient(repeats: int) -> None:

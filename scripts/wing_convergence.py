@@ -19,11 +19,7 @@ import numpy as np
 import jaxflutter as jf
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from wing_reference import UniformWing  # noqa: E402
-
-GOLAND = dict(semi_span=6.096, semi_chord=0.9144, elastic_axis=-0.34, mass_per_span=35.71,
-              cg_offset=0.2, inertia_per_span=8.64, bending_stiffness=9.77e6,
-              torsion_stiffness=0.987e6)  # fmt: skip
+from wing_reference import GOLAND, UniformWing  # noqa: E402
 
 
 def row(label: str, wing) -> None:

@@ -10,8 +10,13 @@ om = pytest.importorskip("openmdao.api")
 from jaxflutter.models.wing import wing  # noqa: E402
 from opt.openmdao_wing import WingFlutterComponent  # noqa: E402
 
-GOLAND = dict(semi_span=6.096, semi_chord=0.9144, elastic_axis=-0.34, cg_offset=0.2,
-              inertia_per_span=8.64)  # fmt: skip
+from .wing_reference import GOLAND as GOLAND_WING  # noqa: E402
+
+GOLAND = {
+    k: v
+    for k, v in GOLAND_WING.items()
+    if k in ("semi_span", "semi_chord", "elastic_axis", "cg_offset", "inertia_per_span")
+}
 
 
 @pytest.mark.slow
@@ -22,7 +27,7 @@ def test_check_partials_clean():
              torsion_stiffness=0.987e6 * stations, camber_modes=1,
              rib_thickness=0.02 * stations, rib_width_fraction=0.25, structural_damping=0.02,
              n_elements=6, n_modes=4)  # fmt: skip
-    prob = om.Problem()
+    prob = om.Problem(reports=False)
     prob.model.add_subsystem(
         "flutter",
         WingFlutterComponent(wing=w, altitudes=[0.0, 8000.0], dive_speed_eas=100.0),

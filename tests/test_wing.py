@@ -19,16 +19,7 @@ import scipy.optimize
 from jaxflutter.models.wing import Wing, mode_fields, wing
 from jaxflutter.study.wing import wing_modes
 
-GOLAND = dict(
-    semi_span=6.096,
-    semi_chord=0.9144,
-    elastic_axis=-0.34,
-    mass_per_span=35.71,
-    cg_offset=0.2,
-    inertia_per_span=8.64,
-    bending_stiffness=9.77e6,
-    torsion_stiffness=0.987e6,
-)
+from .wing_reference import GOLAND
 
 
 @pytest.fixture(scope="module")

@@ -25,18 +25,7 @@ from jaxflutter.solve.flutter import Kind, Status
 from jaxflutter.study.wing import flutter_envelope, wing_flutter, wing_modes
 
 from .conftest import camber_alone_reference
-from .wing_reference import UniformWing
-
-GOLAND = dict(
-    semi_span=6.096,
-    semi_chord=0.9144,
-    elastic_axis=-0.34,
-    mass_per_span=35.71,
-    cg_offset=0.2,
-    inertia_per_span=8.64,
-    bending_stiffness=9.77e6,
-    torsion_stiffness=0.987e6,
-)
+from .wing_reference import GOLAND, UniformWing
 
 
 @pytest.fixture(scope="module")

@@ -17,9 +17,8 @@ from jaxflutter.models.wing import wing
 from opt.sizing import OptStatus, SizingOptions
 from opt.wing_sizing import envelope_damping, minimum_rib_mass_jit
 
-GOLAND = dict(semi_span=6.096, semi_chord=0.9144, elastic_axis=-0.34, mass_per_span=35.71,
-              cg_offset=0.2, inertia_per_span=8.64, bending_stiffness=9.77e6,
-              torsion_stiffness=0.987e6)  # fmt: skip
+from .wing_reference import GOLAND
+
 ALTITUDES = jnp.array([0.0, 8000.0])
 DIVE = 100.0
 BOUNDS = (0.004, 0.03)

@@ -15,6 +15,20 @@ from __future__ import annotations
 import numpy as np
 from scipy import optimize, special
 
+#: The Goland wing (Goland 1945, J. Appl. Mech. 12), SI units: the keyword arguments of
+#: ``jaxflutter.wing`` (semi-span, semi-chord, elastic axis in semi-chords, mass per span,
+#: x_alpha, I_alpha about the elastic axis, EI, GJ).
+GOLAND = dict(
+    semi_span=6.096,
+    semi_chord=0.9144,
+    elastic_axis=-0.34,
+    mass_per_span=35.71,
+    cg_offset=0.2,
+    inertia_per_span=8.64,
+    bending_stiffness=9.77e6,
+    torsion_stiffness=0.987e6,
+)
+
 
 def theodorsen(k):
     h1 = special.hankel2(1, k)

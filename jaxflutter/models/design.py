@@ -782,23 +782,32 @@ _TABLES: dict[str, dict[str, str]] = {
 }
 
 
+def check_known_fields(
+    data: Mapping[str, Any], tables: Mapping[str, Mapping[str, str]], where: str
+) -> None:
+    """Every table of a parsed design file is known and holds only known fields.
+
+    Raises:
+        ValueError: naming the file (``where``), the unknown table or field, and what is allowed.
+    """
+    for table, value in data.items():
+        if table not in tables:
+            raise ValueError(
+                f"{where}: unknown table [{table}]; allowed: " + ", ".join(f"[{t}]" for t in tables)
+            )
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{where}: [{table}] must be a table of key = value pairs")
+        for key in value:
+            if key not in tables[table]:
+                raise ValueError(
+                    f"{where}: unknown field [{table}] {key}; allowed: " + ", ".join(tables[table])
+                )
+
+
 class _Reader:
     def __init__(self, data: Mapping[str, Any], where: str):
         self.data, self.where = data, where
-        for table, value in data.items():
-            if table not in _TABLES:
-                raise ValueError(
-                    f"{where}: unknown table [{table}]; allowed: "
-                    + ", ".join(f"[{t}]" for t in _TABLES)
-                )
-            if not isinstance(value, Mapping):
-                raise ValueError(f"{where}: [{table}] must be a table of key = value pairs")
-            for key in value:
-                if key not in _TABLES[table]:
-                    raise ValueError(
-                        f"{where}: unknown field [{table}] {key}; allowed: "
-                        + ", ".join(_TABLES[table])
-                    )
+        check_known_fields(data, _TABLES, where)
 
     def has(self, table: str, key: str) -> bool:
         return key in self.data.get(table, {})

@@ -44,6 +44,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .design import check_known_fields
 from .wing import Wing, wing
 
 __all__ = ["WingDesign", "read_wing_file", "wing_from_dict"]
@@ -147,19 +148,7 @@ def wing_from_dict(
     Raises:
         ValueError: naming the file, table and field of a bad, missing or unknown entry.
     """
-    for table, value in data.items():
-        if table not in _TABLES:
-            raise ValueError(
-                f"{where}: unknown table [{table}]; allowed: "
-                + ", ".join(f"[{t}]" for t in _TABLES)
-            )
-        if not isinstance(value, Mapping):
-            raise ValueError(f"{where}: [{table}] must be a table of key = value pairs")
-        for key in value:
-            if key not in _TABLES[table]:
-                raise ValueError(
-                    f"{where}: unknown field [{table}] {key}; allowed: " + ", ".join(_TABLES[table])
-                )
+    check_known_fields(data, _TABLES, where)
 
     def get(table: str, key: str, default: Any = None, *, required: bool = False) -> Any:
         value = data.get(table, {}).get(key)
