@@ -992,16 +992,24 @@ def read_design_file(path: str | Path) -> DesignFile:
         ValueError: unreadable file, TOML syntax error, or a bad, missing or
             unknown field (the message names the file, table, field and range).
     """
+    return design_from_dict(read_toml(path, "design file"), str(path))
+
+
+def read_toml(path: str | Path, kind: str) -> dict[str, Any]:
+    """The parsed tables of a TOML file.
+
+    Raises:
+        ValueError: an unreadable file (naming it as a ``kind``) or a TOML syntax error.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as err:
-        raise ValueError(f"cannot read design file {str(p)!r}: {err.strerror}") from None
+        raise ValueError(f"cannot read {kind} {str(p)!r}: {err.strerror}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"{p}: not valid TOML: {err}") from None
-    return design_from_dict(data, str(p))
 
 
 def load_design(path: str | Path) -> Design:

@@ -37,14 +37,13 @@ equally spaced stations from root to tip)::
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from .design import check_known_fields
+from .design import check_known_fields, read_toml
 from .wing import Wing, wing
 
 __all__ = ["WingDesign", "read_wing_file", "wing_from_dict"]
@@ -267,16 +266,7 @@ def read_wing_file(path: str | Path, *, modes: int | None = None) -> WingDesign:
     Raises:
         ValueError: unreadable file, TOML syntax error, or a bad, missing or unknown field.
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ValueError(f"cannot read wing design file {str(p)!r}: {err.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{p}: not valid TOML: {err}") from None
-    return wing_from_dict(data, str(p), modes=modes)
+    return wing_from_dict(read_toml(path, "wing design file"), str(path), modes=modes)
 
 
 #: The Goland wing (Goland 1945; as used for strip theory by Patil, Hodges and Cesnik
