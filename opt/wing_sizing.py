@@ -34,7 +34,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, Int
 
-from jaxflutter.aero.atmosphere import SEA_LEVEL_DENSITY, isa
+from jaxflutter.aero.atmosphere import isa, tas_per_eas
 from jaxflutter.aero.lags import JONES, LagApproximation
 from jaxflutter.models.wing import Wing
 from jaxflutter.study.constraints import ks_aggregate, ks_damping_constraint
@@ -95,8 +95,7 @@ def envelope_margins(
     ``h``) and ``vmax = vmax_factor V_req`` (no onset below ``vmax`` counts as
     ``vmax``). Differentiable in the wing's fields.
     """
-    air, required = _required_tas(altitudes, dive_speed_eas, margin)
-    to_tas = jnp.sqrt(SEA_LEVEL_DENSITY / air.density)
+    air, to_tas, required = _required_tas(altitudes, dive_speed_eas, margin)
     vmax = vmax_factor * required
 
     def one(density, limit):
@@ -109,10 +108,11 @@ def envelope_margins(
 
 
 def _required_tas(altitudes: ArrayLike, dive_speed_eas: ArrayLike, margin: ArrayLike):
+    """The ISA air, TAS per EAS and the required TAS ``(1 + margin) V_D`` at each altitude."""
     air = isa(jnp.atleast_1d(jnp.asarray(altitudes, dtype=float)))
-    to_tas = jnp.sqrt(SEA_LEVEL_DENSITY / air.density)
+    to_tas = tas_per_eas(air.density)
     required = (1.0 + jnp.asarray(margin, float)) * jnp.asarray(dive_speed_eas, float) * to_tas
-    return air, required
+    return air, to_tas, required
 
 
 def envelope_damping(
@@ -129,7 +129,7 @@ def envelope_damping(
 
     Differentiable in the wing's fields (state space with ``lags``).
     """
-    air, required = _required_tas(altitudes, dive_speed_eas, margin)
+    air, _, required = _required_tas(altitudes, dive_speed_eas, margin)
 
     def one(density, speed):
         at = wing.replace(air_density=density)

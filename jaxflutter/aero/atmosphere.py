@@ -17,7 +17,7 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .._checks import check_range
 
-__all__ = ["Atmosphere", "isa", "MAX_ALTITUDE"]
+__all__ = ["Atmosphere", "isa", "tas_per_eas", "MAX_ALTITUDE", "SEA_LEVEL_DENSITY"]
 
 #: Highest altitude (m) of the two layers modelled here.
 MAX_ALTITUDE = 20_000.0
@@ -65,3 +65,8 @@ def isa(altitude: ArrayLike) -> Atmosphere:
 
 #: Sea-level ISA density (kg/m^3), the reference of equivalent airspeed.
 SEA_LEVEL_DENSITY = _P0 / (_R * _T0)
+
+
+def tas_per_eas(density: ArrayLike) -> Float[Array, ...]:
+    """True over equivalent airspeed at air ``density`` (kg/m^3): ``sqrt(rho_0 / rho)``."""
+    return jnp.sqrt(SEA_LEVEL_DENSITY / jnp.asarray(density, dtype=float))

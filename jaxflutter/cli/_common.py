@@ -37,14 +37,21 @@ def float_list(text: str) -> tuple[float, ...]:
     return tuple(finite_float(p) for p in parts)
 
 
-def camber_mode_count(text: str) -> int:
+def bounded_int(text: str, low: int, high: int | None = None) -> int:
+    """An integer option's value in ``[low, high]`` (no upper bound when ``high`` is None)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 1 <= value <= MAX_CAMBER_MODES:
-        raise argparse.ArgumentTypeError(f"must be in [1, {MAX_CAMBER_MODES}], got {value}")
+    if high is None and value < low:
+        raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+    if high is not None and not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be in [{low}, {high}], got {value}")
     return value
+
+
+def camber_mode_count(text: str) -> int:
+    return bounded_int(text, 1, MAX_CAMBER_MODES)
 
 
 def add_camber_mode_options(parser: argparse.ArgumentParser) -> None:

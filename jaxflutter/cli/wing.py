@@ -21,20 +21,14 @@ from ..study.wing import (
     wing_flutter,
     wing_modes,
 )
-from ._common import altitude_range, check_output, print_json
+from ._common import altitude_range, bounded_int, check_output, check_positive, print_json
 from .tables import DAMPING_CONVENTION, curve_rows, summary_tables, write_csv
 
 _HZ = 1.0 / (2.0 * math.pi)
 
 
 def _mode_count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
+    return bounded_int(text, 1)
 
 
 def register(sub) -> None:
@@ -101,8 +95,7 @@ def _design(args: argparse.Namespace) -> WingDesign:
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.vmax) and args.vmax > 0):
-        raise ValueError(f"--vmax must be a speed > 0 (m/s), got {args.vmax:g}")
+    check_positive("--vmax", args.vmax, "a speed in m/s")
     if args.envelope is not None:
         for option in ("mode_plot", "gif", "summary", "csv", "natural_plot"):
             if getattr(args, option):

@@ -352,9 +352,7 @@ class Wing:
         b = _at_points(self.semi_chord, tables)
         if self.camber_source == "frequency":
             m = _at_points(self.mass_per_span, tables)
-            omega = jnp.stack(
-                [_at_points(self.camber_frequency[:, i], tables) for i in range(n)], axis=-1
-            )
+            omega = _at_points(jnp.asarray(self.camber_frequency).T, tables).T  # (G, N)
             own = (m * b * b)[:, None] * jnp.asarray(self.camber_radii) * omega**2
             return own[:, :, None] * jnp.eye(n)
         unit = rib_camber_stiffness(
@@ -381,16 +379,14 @@ class Wing:
         """Dimensional matrices on the finite-element dofs (see :func:`_assemble`)."""
         return _assemble(self)
 
-    def _reduction(self, fe: dict[str, Array]) -> tuple[Array, Array]:
+    def _reduction(self, mass: Array, stiffness: Array) -> tuple[Array, Array]:
         """The basis ``(d, n)`` from the system's coordinates to the finite-element dofs, and
-        the kept beam modes' eigenvalues ``(omega / omega_r)^2``."""
+        the kept beam modes' eigenvalues, of the finite-element ``mass`` and ``stiffness``
+        (the latter in the system's time unit)."""
         tables = beam_tables(self.n_elements, self.n_camber)
         beam = np.asarray(tables.beam_dofs)
         camber = np.asarray(tables.camber_dofs)
-        stiffness = fe["stiffness"] / self.frequency_unit() ** 2
-        shapes, values = generalized_modes(
-            fe["mass"][np.ix_(beam, beam)], stiffness[np.ix_(beam, beam)]
-        )
+        shapes, values = generalized_modes(mass[np.ix_(beam, beam)], stiffness[np.ix_(beam, beam)])
         nb = self.n_beam_modes
         basis = jnp.zeros((beam.size + camber.size, nb + camber.size))
         basis = basis.at[beam, :nb].set(shapes[:, :nb])
@@ -399,16 +395,20 @@ class Wing:
 
     def nodal_basis(self) -> Float[Array, "d n"]:
         """Finite-element dofs per system coordinate (beam modes, then nodal camber)."""
-        return self._reduction(_assemble(self))[0]
+        return self.system_and_basis()[1]
 
     def to_system(self) -> AeroelasticSystem:
         """The generic system: beam modes, then nodal camber; time ``1/omega_r``, speed
         ``U = V/(b_r omega_r)``."""
+        return self.system_and_basis()[0]
+
+    def system_and_basis(self) -> tuple[AeroelasticSystem, Float[Array, "d n"]]:
+        """:meth:`to_system` and :meth:`nodal_basis` from one assembly and one reduction."""
         fe = _assemble(self)
-        basis, values = self._reduction(fe)
-        nb = self.n_beam_modes
         mass = fe["mass"]
         stiffness = fe["stiffness"] / self.frequency_unit() ** 2
+        basis, values = self._reduction(mass, stiffness)
+        nb = self.n_beam_modes
 
         def project(matrix: Array) -> Array:
             return basis.T @ matrix @ basis
@@ -435,7 +435,7 @@ class Wing:
             dof_names=self.dof_names,
             reference_dof=None,
         )
-        return merge_wake_channels(system) if self.uniform_chord else system
+        return (merge_wake_channels(system) if self.uniform_chord else system), basis
 
 
 register_unchecked_pytree(Wing)
@@ -657,7 +657,7 @@ def wing(
 
 
 def mode_fields(
-    wing: Wing, coordinates: ArrayLike
+    wing: Wing, coordinates: ArrayLike, basis: ArrayLike | None = None
 ) -> tuple[Float[Array, " e1"], Array, Array, Array]:
     """Spanwise fields of modes given on the system's coordinates (real or complex).
 
@@ -665,6 +665,7 @@ def mode_fields(
         wing: the wing.
         coordinates: one mode ``(n,)`` or several ``(m, n)`` on the system's coordinates
             (e.g. :attr:`WingFlutter.mode`).
+        basis: the wing's :meth:`Wing.nodal_basis`, when the caller has it already.
 
     Returns:
         ``node_y`` (m, root included, ``(e + 1,)``), and at those nodes the bending
@@ -672,7 +673,8 @@ def mode_fields(
         ``(..., N, e + 1)``, each with the modes' leading shape.
     """
     vectors = jnp.asarray(coordinates)
-    nodal = vectors @ wing.nodal_basis().T  # finite-element dofs
+    basis = wing.nodal_basis() if basis is None else jnp.asarray(basis)
+    nodal = vectors @ basis.T  # finite-element dofs
     e, n_camber = wing.n_elements, wing.n_camber
     lead = nodal.shape[:-1]
     per_node = nodal[..., 1:].reshape(lead + (e, 4 + n_camber))

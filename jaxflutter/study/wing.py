@@ -19,7 +19,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float, Int
 
 from .._checks import check_range
-from ..aero.atmosphere import SEA_LEVEL_DENSITY, isa
+from ..aero.atmosphere import isa, tas_per_eas
 from ..aero.lags import JONES, LagApproximation
 from ..models.wing import Wing, generalized_modes, mode_fields
 from ..solve.flutter import Kind, Status, flutter_speed
@@ -150,10 +150,10 @@ class WingModes(NamedTuple):
 
 def wing_modes(wing: Wing) -> WingModes:
     """Natural frequencies and mode shapes of the wing's structure (all of its coordinates)."""
-    system = wing.validate().to_system()
+    system, basis = wing.validate().system_and_basis()
     vectors, values = generalized_modes(system.mass, system.stiffness)
     coordinates = vectors.T
-    node_y, deflection, twist, camber = mode_fields(wing, coordinates)
+    node_y, deflection, twist, camber = mode_fields(wing, coordinates, basis)
     return WingModes(
         frequencies=jnp.sqrt(jnp.maximum(values, 0.0)) * wing.frequency_unit(),
         node_y=node_y,
@@ -224,7 +224,7 @@ def flutter_envelope(
 
     def one(density: Array, sound: Array) -> tuple[Array, ...]:
         at_altitude = wing.replace(air_density=density, mach=jnp.zeros(()))
-        vmax_tas = jnp.asarray(vmax, dtype=float) * jnp.sqrt(SEA_LEVEL_DENSITY / density)
+        vmax_tas = jnp.asarray(vmax, dtype=float) * tas_per_eas(density)
         result = wing_flutter(at_altitude, method, vmax_tas, **solver)
         settled = jnp.asarray(True)
         if compressible:
@@ -245,7 +245,7 @@ def flutter_envelope(
     return Envelope(
         altitude=altitudes,
         tas=tas,
-        eas=tas * jnp.sqrt(air.density / SEA_LEVEL_DENSITY),
+        eas=tas / tas_per_eas(air.density),
         mach=tas / air.speed_of_sound,
         frequency=frequency,
         kind=kind,
