@@ -20,19 +20,24 @@ from .sizing import (
     minimum_mass_batch,
     minimum_mass_jit,
 )
+from .sqp import DEFAULT_SQP, SQPOptions, quadratic_program, sqp_loop
 
 __all__ = [
     "DEFAULT_SIZING",
+    "DEFAULT_SQP",
     "MASS_FIELDS",
     "History",
     "OptStatus",
     "Progress",
     "SizingOptions",
     "SizingResult",
+    "SQPOptions",
     "batch_designs",
     "maximum_margin",
     "maximum_margin_jit",
     "minimum_mass",
     "minimum_mass_batch",
     "minimum_mass_jit",
+    "quadratic_program",
+    "sqp_loop",
 ]

@@ -274,6 +274,7 @@ def run_wing(args: argparse.Namespace) -> int:
     from jaxflutter.cli._common import altitude_range
     from jaxflutter.models.wing_design import read_wing_file
 
+    from .sqp import SQPOptions
     from .wing_sizing import minimum_rib_mass_jit
 
     if args.plot:
@@ -300,23 +301,24 @@ def run_wing(args: argparse.Namespace) -> int:
     hi = args.tmax if args.tmax is not None else 4 * t0
     if not 0 < lo < hi:
         raise ValueError(f"rib thickness bounds must satisfy 0 < tmin < tmax, got {lo:g}, {hi:g}")
-    options = SizingOptions(
+    sqp_options = SQPOptions(
         tolerance=args.tolerance,
         constraint_tolerance=args.tolerance,
         max_iterations=args.max_iterations,
+        max_evaluations=3 * args.max_iterations,
     )
     if not args.quiet:
         print(
             f"rib sizing {args.design}: V_D {dive:g} m/s EAS, margin {args.margin:g}, "
             f"{altitudes.size} altitudes {altitudes[0]:g}..{altitudes[-1]:g} m, rib thickness "
             f"in [{lo * 1e3:g}, {hi * 1e3:g}] mm at {np.size(wing.rib_thickness)} stations "
-            "(KS damping constraint); compiling and solving...",
+            "(KS damping constraint, SQP); compiling and solving...",
             file=sys.stderr,
             flush=True,
         )
     start = time.perf_counter()
     result = jax.block_until_ready(
-        minimum_rib_mass_jit(wing, altitudes, dive, (lo, hi), args.margin, options=options)
+        minimum_rib_mass_jit(wing, altitudes, dive, (lo, hi), args.margin, sqp_options=sqp_options)
     )
     elapsed = time.perf_counter() - start
     status = OptStatus(int(result.status)).name.lower()
@@ -338,6 +340,7 @@ def run_wing(args: argparse.Namespace) -> int:
         "flutter_status": Status(int(result.flutter_status)).name.lower(),
         "constraint": float(result.constraint),
         "constraint_kind": "ks damping ratio (Jones lags), checked by V-g (exact C(k))",
+        "algorithm": "sqp",
         "stationarity": float(result.stationarity),
         "violation": float(result.violation),
         "iterations": int(result.iterations),

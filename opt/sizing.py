@@ -295,6 +295,104 @@ class _State(NamedTuple):
     hist: History
 
 
+def _evaluate_point(
+    evaluate: Callable[[Array], tuple[Array, Array, Array, Array, Array]], z: Array, n_con: int
+) -> _Point:
+    """``evaluate`` at ``z`` with the Jacobian of ``(f, c)``: one forward or reverse pass."""
+    n = z.shape[0]
+
+    def values_and_aux(z):
+        f, c, objective_phys, speed, flutter_status = evaluate(z)
+        return jnp.concatenate([f[None], c]), (objective_phys, speed, flutter_status)
+
+    if n < n_con + 1:
+        # Fewer variables than outputs: forward mode, a batched JVP per variable
+        # (also a smaller graph to compile than the reverse pass through eig).
+        vals, push, (objective_phys, speed, flutter_status) = jax.linearize(
+            values_and_aux, z, has_aux=True
+        )
+        jac = jax.vmap(push, out_axes=1)(jnp.eye(n, dtype=z.dtype))
+    else:
+        vals, vjp_fn, (objective_phys, speed, flutter_status) = jax.vjp(
+            values_and_aux, z, has_aux=True
+        )
+        jac = jax.vmap(lambda e: vjp_fn(e)[0])(jnp.eye(n_con + 1, dtype=vals.dtype))
+    return _Point(z, vals[0], vals[1:], jac, objective_phys, speed, flutter_status)
+
+
+def _empty_history(max_iterations: int, n: int, n_con: int, outer_fill: int) -> History:
+    """A :class:`History` of ``max_iterations`` unfilled rows."""
+    nan_m = jnp.full((max_iterations, n_con), jnp.nan)
+    nan_1 = jnp.full((max_iterations,), jnp.nan)
+    return History(
+        variables=jnp.full((max_iterations, n), jnp.nan),
+        objective=nan_1,
+        flutter_speed=nan_1,
+        constraint=nan_m,
+        multipliers=nan_m,
+        stationarity=nan_1,
+        outer=jnp.full((max_iterations,), outer_fill, jnp.int32),
+        evaluations=jnp.zeros((max_iterations,), jnp.int32),
+        valid=jnp.zeros((max_iterations,), bool),
+    )
+
+
+def _unevaluated_point(z0: Array, n_con: int) -> _Point:
+    """Placeholder base point before the first evaluation (``f = inf``)."""
+    return _Point(
+        z=z0,
+        f=jnp.asarray(jnp.inf),
+        c=jnp.zeros((n_con,)),
+        jac=jnp.zeros((n_con + 1, z0.shape[0])),
+        objective=jnp.asarray(jnp.nan),
+        speed=jnp.asarray(jnp.nan),
+        flutter_status=jnp.asarray(0, jnp.int32),
+    )
+
+
+def _record(
+    h: History,
+    row: Array,
+    flag: Array,
+    variables: Array,
+    base: _Point,
+    multipliers: Array,
+    stationarity: Array,
+    outer: Array,
+    evaluations: Array,
+) -> History:
+    """``h`` with row ``row`` filled from ``base`` where ``flag`` (an accepted point)."""
+
+    def put(column: Array, value: Array) -> Array:
+        return column.at[row].set(jnp.where(flag, value, column[row]))
+
+    return History(
+        variables=put(h.variables, variables),
+        objective=put(h.objective, base.objective),
+        flutter_speed=put(h.flutter_speed, base.speed),
+        constraint=put(h.constraint, base.c),
+        multipliers=put(h.multipliers, multipliers),
+        stationarity=put(h.stationarity, stationarity),
+        outer=put(h.outer, outer),
+        evaluations=put(h.evaluations, evaluations),
+        valid=put(h.valid, jnp.asarray(True)),
+    )
+
+
+def _backtracked_step(
+    step: Array, slope: Array, value_trial: Array, value: Array, finite: Array
+) -> Array:
+    """Shorter step after a rejected trial: safeguarded quadratic interpolation of the
+    line-search function (in ``[0.1, 0.5]`` of ``step``; a quarter without a model)."""
+    denominator = 2.0 * (value_trial - value - slope * step)
+    quadratic = -slope * step * step / jnp.where(denominator > 0, denominator, 1.0)
+    return jnp.where(
+        finite & (denominator > 0) & (slope < 0),
+        jnp.clip(quadratic, 0.1 * step, 0.5 * step),
+        0.25 * step,
+    )
+
+
 def _clip01(z: Array) -> Array:
     return jnp.clip(z, 0.0, 1.0)
 
@@ -352,50 +450,12 @@ def _augmented_lagrangian_loop(
     opt = optax.lbfgs(memory_size=o.memory_size, linesearch=None)
     z0 = _clip01(z0)
 
-    def values_and_aux(z):
-        f, c, objective_phys, speed, flutter_status = evaluate(z)
-        return jnp.concatenate([f[None], c]), (objective_phys, speed, flutter_status)
-
     def point_at(z) -> _Point:
-        if n < n_con + 1:
-            # Fewer variables than outputs: forward mode, a batched JVP per variable
-            # (also a smaller graph to compile than the reverse pass through eig).
-            vals, push, (objective_phys, speed, flutter_status) = jax.linearize(
-                values_and_aux, z, has_aux=True
-            )
-            jac = jax.vmap(push, out_axes=1)(jnp.eye(n, dtype=z.dtype))
-        else:
-            vals, vjp_fn, (objective_phys, speed, flutter_status) = jax.vjp(
-                values_and_aux, z, has_aux=True
-            )
-            jac = jax.vmap(lambda e: vjp_fn(e)[0])(jnp.eye(n_con + 1, dtype=vals.dtype))
-        return _Point(z, vals[0], vals[1:], jac, objective_phys, speed, flutter_status)
+        return _evaluate_point(evaluate, z, n_con)
 
-    nan_m = jnp.full((o.max_iterations, n_con), jnp.nan)
-    nan_1 = jnp.full((o.max_iterations,), jnp.nan)
-    hist0 = History(
-        variables=jnp.full((o.max_iterations, n), jnp.nan),
-        objective=nan_1,
-        flutter_speed=nan_1,
-        constraint=nan_m,
-        multipliers=nan_m,
-        stationarity=nan_1,
-        outer=jnp.full((o.max_iterations,), -1, jnp.int32),
-        evaluations=jnp.zeros((o.max_iterations,), jnp.int32),
-        valid=jnp.zeros((o.max_iterations,), bool),
-    )
-    zero_point = _Point(
-        z=z0,
-        f=jnp.asarray(jnp.inf),
-        c=jnp.zeros((n_con,)),
-        jac=jnp.zeros((n_con + 1, n)),
-        objective=jnp.asarray(jnp.nan),
-        speed=jnp.asarray(jnp.nan),
-        flutter_status=jnp.asarray(0, jnp.int32),
-    )
     i32 = jnp.int32
     state0 = _State(
-        base=zero_point,
+        base=_unevaluated_point(z0, n_con),
         direction=jnp.zeros((n,)),
         step=jnp.asarray(1.0),
         value=jnp.asarray(jnp.inf),
@@ -419,7 +479,7 @@ def _augmented_lagrangian_loop(
         status=jnp.asarray(OptStatus.MAX_ITERATIONS, i32),
         stationarity=jnp.asarray(jnp.inf),
         violation=jnp.asarray(jnp.inf),
-        hist=hist0,
+        hist=_empty_history(o.max_iterations, n, n_con, -1),
     )
 
     def body(s: _State) -> _State:
@@ -442,13 +502,7 @@ def _augmented_lagrangian_loop(
 
         # Backtrack: safeguarded quadratic interpolation along the (projected) path.
         slope = jnp.dot(s.grad, s.direction)
-        denominator = 2.0 * (value_trial - s.value - slope * s.step)
-        quadratic = -slope * s.step * s.step / jnp.where(denominator > 0, denominator, 1.0)
-        shrunk = jnp.where(
-            finite & (denominator > 0) & (slope < 0),
-            jnp.clip(quadratic, 0.1 * s.step, 0.5 * s.step),
-            0.25 * s.step,
-        )
+        shrunk = _backtracked_step(s.step, slope, value_trial, s.value, finite)
 
         # The new base point (trial if accepted, else the old base when giving up).
         moved = accept | give_up
@@ -554,22 +608,8 @@ def _augmented_lagrangian_loop(
         )
 
         row = jnp.minimum(s.k, o.max_iterations - 1)
-        h = s.hist
-
-        def put(column: Array, value: Array) -> Array:
-            return column.at[row].set(jnp.where(moved, value, column[row]))
-
-        hist = History(
-            variables=put(h.variables, to_physical(z)),
-            objective=put(h.objective, base.objective),
-            flutter_speed=put(h.flutter_speed, base.speed),
-            constraint=put(h.constraint, base.c),
-            multipliers=put(h.multipliers, lam_in),
-            stationarity=put(h.stationarity, stationarity),
-            outer=put(h.outer, s.outer),
-            evaluations=put(h.evaluations, s.evaluations + 1),
-            valid=put(h.valid, jnp.asarray(True)),
-        )
+        hist = _record(s.hist, row, moved, to_physical(z), base, lam_in, stationarity, s.outer,
+                       s.evaluations + 1)  # fmt: skip
         if progress is not None:
             jax.debug.callback(
                 progress,

@@ -20,10 +20,20 @@ of the requirement (``vmap`` over the altitudes):
   (:func:`jaxflutter.study.wing.wing_flutter`, V-g with the exact ``C(k)``); exact
   where one mode is critical, only piecewise smooth across mode switches.
 
-The loop is the augmented-Lagrangian projected L-BFGS of :mod:`opt.sizing` (optax),
-jitted, with one vmapped evaluation and its adjoint per iteration. The result
-reports the V-g flutter speed at every altitude at the optimum, whichever form
-was used.
+The loop (``algorithm``) is the SQP of :mod:`opt.sqp` (default) or the
+augmented-Lagrangian projected L-BFGS of :mod:`opt.sizing` (optax), jitted, with one
+vmapped evaluation and its adjoint per iteration. SQP is the default because the KS
+constraint's gradient spreads over every station: the augmented Lagrangian then needs
+many inner solves at a growing penalty, while SQP converges superlinearly once the
+bounds that bind have settled. The result reports the V-g flutter speed at every
+altitude at the optimum, whichever form was used.
+
+Without skin coupling (``skin_stiffness = 0``) each strip's camber is an oscillator
+of its own, the camber modes form a cluster of nearly equal frequencies, and the
+optimum balances them all at once (a point where the KS aggregate of ten nearly
+degenerate modes is active). Neither loop, nor SciPy's SLSQP (which stops there on
+its objective change with a KKT residual of 0.08), converges to a KKT point there;
+the status says so. A skin coupling separates the modes (``examples/goland_ribs.toml``).
 """
 
 from __future__ import annotations
@@ -41,6 +51,7 @@ from jaxflutter.study.constraints import ks_aggregate, ks_damping_constraint
 from jaxflutter.study.wing import wing_flutter
 
 from .sizing import DEFAULT_SIZING, History, SizingOptions, _augmented_lagrangian_loop
+from .sqp import DEFAULT_SQP, SQPOptions, sqp_loop
 
 __all__ = ["RibSizingResult", "envelope_damping", "envelope_margins", "minimum_rib_mass"]
 
@@ -150,6 +161,8 @@ def minimum_rib_mass(
     ks_rho: float = DEFAULT_KS_RHO,
     options: SizingOptions = DEFAULT_SIZING,
     constraint: str = "ks",
+    algorithm: str = "sqp",
+    sqp_options: SQPOptions = DEFAULT_SQP,
 ) -> RibSizingResult:
     """Minimum rib mass over ``t(y)`` subject to ``V_F >= (1 + margin) V_D`` at every altitude.
 
@@ -168,10 +181,15 @@ def minimum_rib_mass(
             the ``"ks"`` form).
         constraint: ``"ks"`` (damping ratios) or ``"flutter"`` (flutter speeds); module
             docstring.
+        algorithm: ``"sqp"`` (:func:`opt.sqp.sqp_loop`, settings ``sqp_options``) or
+            ``"al"`` (the optax augmented Lagrangian, settings ``options``).
+        sqp_options: :class:`~opt.sqp.SQPOptions`.
 
     Raises:
         ValueError: a wing without plate ribs, or bad bounds.
     """
+    if algorithm not in ("sqp", "al"):
+        raise ValueError(f"algorithm: must be 'sqp' or 'al', got {algorithm!r}")
     if constraint not in ("ks", "flutter"):
         raise ValueError(f"constraint: must be 'ks' or 'flutter', got {constraint!r}")
     if wing.camber_source != "ribs" or wing.n_camber == 0:
@@ -204,7 +222,10 @@ def minimum_rib_mass(
         return mass / m_ref, c[None], mass, jnp.min(eas), status.astype(jnp.int32)
 
     z0 = jnp.clip((t0 - lower) / (upper - lower), 0.0, 1.0)
-    state = _augmented_lagrangian_loop(evaluate, z0, 1, options, thickness)
+    if algorithm == "sqp":
+        state = sqp_loop(evaluate, z0, 1, sqp_options, thickness)
+    else:
+        state = _augmented_lagrangian_loop(evaluate, z0, 1, options, thickness)
     best = wing.replace(rib_thickness=thickness(state.base.z))
     margins, eas, status = envelope_margins(
         best, altitudes, dive_speed_eas, margin, method, options.vmax_factor
@@ -227,5 +248,6 @@ def minimum_rib_mass(
 
 
 minimum_rib_mass_jit = jax.jit(
-    minimum_rib_mass, static_argnames=("method", "ks_rho", "options", "constraint")
+    minimum_rib_mass,
+    static_argnames=("method", "ks_rho", "options", "constraint", "algorithm", "sqp_options"),
 )

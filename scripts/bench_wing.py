@@ -84,6 +84,7 @@ def envelope(repeats: int) -> None:
 
 
 def sizing() -> None:
+    from opt.sizing import OptStatus
     from opt.wing_sizing import minimum_rib_mass_jit
 
     wing = jf.read_wing_file(ROOT / "examples" / "goland_ribs.toml").wing
@@ -95,9 +96,12 @@ def sizing() -> None:
     start = time.perf_counter()
     jax.block_until_ready(minimum_rib_mass_jit(*args))
     second = time.perf_counter() - start
-    print(f"10-station rib sizing: {first:.1f} s with compilation, {second:.1f} s without "
-          f"(target <= 60); status {int(result.status)}, {int(result.evaluations)} evaluations, "
-          f"rib mass {float(result.rib_mass):.3f} kg")  # fmt: skip
+    status = OptStatus(int(result.status)).name
+    print(f"10-station rib sizing (SQP): {first:.1f} s with compilation, {second:.1f} s without "
+          f"(target <= 60); {status}, {int(result.iterations)} iterations, "
+          f"{int(result.evaluations)} evaluations, KKT stationarity "
+          f"{float(result.stationarity):.1e}, rib mass {float(result.rib_mass):.3f} kg, "
+          f"min V-g margin {float(jnp.min(result.margins)):+.4f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -185,11 +185,13 @@ def test_optimize_wing_bad_input(capsys, args, message):
 @pytest.mark.slow
 def test_optimize_wing_two_stations(capsys, tmp_path):
     """A two-station rib sizing from the command line meets the margin at every altitude
-    (checked by the V-g flutter speed it reports)."""
+    (checked by the V-g flutter speed it reports). With a skin, as the example wing (without
+    one the strips' camber modes are nearly degenerate: docs/WING.md)."""
     path = _goland_file(tmp_path, structure__structural_damping=0.02,
                         ribs__thickness=[0.015, 0.015], ribs__youngs_modulus=70e9,
-                        ribs__poisson_ratio=0.3, ribs__density=2700.0,
-                        ribs__pitch=0.4, ribs__width=0.1, model__elements=6, model__modes=4,
+                        ribs__poisson_ratio=0.3, ribs__density=2700.0, ribs__pitch=0.4,
+                        ribs__width=0.1, ribs__skin_stiffness=5e4, model__elements=6,
+                        model__modes=4,
                         flight__dive_speed_eas=100.0)  # fmt: skip
     code, out, _ = run_cli(capsys, "optimize", "--design", str(path), "--envelope", "0:8000:2",
                            "--tolerance", "1e-6", "--quiet", "--json")  # fmt: skip

@@ -7,6 +7,7 @@ import itertools
 import jax
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -200,3 +201,43 @@ def test_vmapped_assembly_equals_loop(rng):
             rtol=1e-14,
             atol=1e-15,
         )
+
+
+def _spd_pair(n, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n))
+    mass = a @ a.T + n * np.eye(n)
+    b = rng.normal(size=(n, n))
+    stiffness = b @ np.diag(np.logspace(-1, 3, n)) @ b.T + 1e-2 * np.eye(n)
+    return mass, stiffness
+
+
+def test_equivalent_viscous_damping_is_g_omega_in_every_mode():
+    """phi_i^T D phi_j = g omega_i delta_ij over SciPy's mass-normalised modes of (M, K)."""
+    from jaxflutter.models.matrices import equivalent_viscous_damping
+
+    mass, stiffness = _spd_pair(12, 0)
+    g = 0.03
+    damping = np.asarray(equivalent_viscous_damping(np.full(12, g), mass, stiffness))
+    eigenvalues, modes = scipy.linalg.eigh(stiffness, mass)
+    modal = modes.T @ damping @ modes
+    omega = np.sqrt(eigenvalues)
+    np.testing.assert_allclose(modal, np.diag(g * omega), atol=1e-11 * g * omega.max())
+    # The square root itself: D = g M (M^-1 K)^(1/2), against SciPy's sqrtm.
+    root = scipy.linalg.sqrtm(np.linalg.solve(mass, stiffness)).real
+    np.testing.assert_allclose(damping, g * mass @ root, rtol=1e-9, atol=1e-12)
+
+
+def test_equivalent_viscous_damping_differentiable_at_degenerate_modes():
+    """K = s M: all modes degenerate, D = g sqrt(s) M, so dD/ds = g M / (2 sqrt(s)) (finite)."""
+    from jaxflutter.models.matrices import equivalent_viscous_damping
+
+    mass, _ = _spd_pair(8, 1)
+    g, s = 0.02, 4.0
+
+    def total(scale):
+        return jax.numpy.sum(equivalent_viscous_damping(jax.numpy.full(8, g), mass, scale * mass))
+
+    np.testing.assert_allclose(float(total(s)), g * np.sqrt(s) * mass.sum(), rtol=1e-12)
+    np.testing.assert_allclose(float(jax.grad(total)(s)), g * mass.sum() / (2 * np.sqrt(s)),
+                               rtol=1e-10)  # fmt: skip

@@ -148,3 +148,22 @@ def test_lift_corrections_scale_the_circulatory_load(goland):
                                atol=1e-14)  # fmt: skip
     np.testing.assert_allclose(np.asarray(tip_loss.to_system().apparent_mass),
                                np.asarray(base.apparent_mass), rtol=1e-12)  # fmt: skip
+
+
+def test_structural_damping_ratio_is_half_g_in_every_mode():
+    """In vacuo, each coupled mode of a ribbed wing with skin coupling (nodal camber fields,
+    not modes) has the viscous damping ratio ``g / 2`` of the hysteretic ``g`` (closed form of
+    ``M q'' + D q' + K q = 0`` with modal ``D``), by NumPy's ``eig`` of the state matrix."""
+    g = 0.04
+    system = wing(**GOLAND, camber_modes=1, rib_thickness=0.015, rib_width_fraction=0.25,
+                  skin_stiffness=3e4, structural_damping=g, n_elements=6,
+                  n_modes=4).to_system()  # fmt: skip
+    mass = np.asarray(system.mass)
+    damping = np.linalg.solve(mass, np.asarray(system.viscous_damping))
+    stiffness = np.linalg.solve(mass, np.asarray(system.stiffness))
+    n = mass.shape[0]
+    state = np.block([[np.zeros((n, n)), np.eye(n)], [-stiffness, -damping]])
+    roots = np.linalg.eigvals(state)
+    roots = roots[roots.imag > 0]
+    assert roots.size == n
+    np.testing.assert_allclose(-roots.real / np.abs(roots), g / 2, rtol=1e-9)

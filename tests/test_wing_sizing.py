@@ -1,8 +1,9 @@
 """Spanwise rib sizing (opt/wing_sizing.py) against SciPy's SLSQP on a two-station version.
 
-The optax augmented-Lagrangian loop and SciPy's SLSQP (a different algorithm, given
-the same objective and constraint functions with their JAX gradients) must find the
-same optimum; the optimum must meet the requirement by the independent V-g check.
+The SQP loop (opt/sqp.py), the optax augmented-Lagrangian loop and SciPy's SLSQP (a
+third implementation, given the same objective and constraint functions with their JAX
+gradients) must find the same optimum; the optimum must meet the requirement by the
+independent V-g check.
 """
 
 from __future__ import annotations
@@ -31,38 +32,45 @@ def _wing(thickness):
 
 
 @pytest.mark.slow
-def test_two_station_optimum_matches_slsqp():
+@pytest.mark.parametrize("algorithm", ["sqp", "al"])
+def test_two_station_optimum_matches_slsqp(algorithm):
     w0 = _wing(np.array([0.015, 0.015]))
-    result = minimum_rib_mass_jit(w0, ALTITUDES, DIVE, BOUNDS, options=OPTIONS)
+    result = minimum_rib_mass_jit(w0, ALTITUDES, DIVE, BOUNDS, options=OPTIONS,
+                                  algorithm=algorithm)  # fmt: skip
     assert int(result.status) == OptStatus.CONVERGED
 
     scale = float(w0.replace(rib_thickness=jnp.full(2, BOUNDS[1])).rib_mass())
+    lower, width = BOUNDS[0], BOUNDS[1] - BOUNDS[0]
 
-    def mass(t):
-        return w0.replace(rib_thickness=t).rib_mass() / scale
+    # SLSQP in the same scaled variables z = (t - t_min) / (t_max - t_min) as the loops
+    # (in metres its line search fails on the badly scaled gradient).
+    def mass(z):
+        return w0.replace(rib_thickness=lower + width * z).rib_mass() / scale
 
-    def margin(t):
-        return -envelope_damping(w0.replace(rib_thickness=t), ALTITUDES, DIVE) / 0.01
+    def margin(z):
+        return -envelope_damping(w0.replace(rib_thickness=lower + width * z), ALTITUDES,
+                                 DIVE) / 0.01  # fmt: skip
 
     f, df = jax.jit(mass), jax.jit(jax.grad(mass))
     c, dc = jax.jit(margin), jax.jit(jax.grad(margin))
     ref = scipy.optimize.minimize(
-        lambda t: float(f(jnp.asarray(t))),
-        np.array([0.015, 0.015]),
-        jac=lambda t: np.asarray(df(jnp.asarray(t))),
+        lambda z: float(f(jnp.asarray(z))),
+        np.full(2, (0.015 - lower) / width),
+        jac=lambda z: np.asarray(df(jnp.asarray(z))),
         constraints=[
             {
                 "type": "ineq",
-                "fun": lambda t: float(c(jnp.asarray(t))),
-                "jac": lambda t: np.asarray(dc(jnp.asarray(t))),
+                "fun": lambda z: float(c(jnp.asarray(z))),
+                "jac": lambda z: np.asarray(dc(jnp.asarray(z))),
             }
         ],  # fmt: skip
-        bounds=[BOUNDS, BOUNDS],
+        bounds=[(0.0, 1.0)] * 2,
         method="SLSQP",
         options={"ftol": 1e-12, "maxiter": 200},
     )
     assert ref.success
-    np.testing.assert_allclose(np.asarray(result.thickness), ref.x, rtol=1e-3)
+    thickness = lower + width * ref.x
+    np.testing.assert_allclose(np.asarray(result.thickness), thickness, rtol=1e-3)
     assert float(result.rib_mass) == pytest.approx(float(f(jnp.asarray(ref.x))) * scale, rel=1e-4)
     # The requirement holds by the V-g flutter speed (exact C(k)) at every altitude.
     assert np.all(np.asarray(result.margins) >= -1e-3)

@@ -74,8 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--tolerance",
         type=finite_float,
-        default=1e-7,
-        help="KKT tolerance (stationarity and constraint violation), default 1e-7",
+        default=None,
+        help="KKT tolerance (stationarity and constraint violation), default 1e-7 for a "
+        "section, 1e-6 for a wing (whose KS stationarity stops falling near 1e-6)",
     )
     parser.add_argument(
         "--max-iterations",
@@ -117,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--max-iterations must be in [1, {MAX_ITERATIONS}], got {args.max_iterations}"
         )
+    if args.tolerance is None:
+        args.tolerance = 1e-6 if _is_wing_file(args.design) else 1e-7
     # A KKT tolerance of 1 or more accepts the starting point as optimal.
     if not 0 < args.tolerance < 1:
         raise ValueError(f"--tolerance must be in (0, 1), got {args.tolerance:g}")

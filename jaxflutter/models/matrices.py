@@ -161,6 +161,42 @@ def modal_viscous_damping(
     )
 
 
+def equivalent_viscous_damping(
+    damping: Float[Array, "... n"],
+    mass: Float[Array, "... n n"],
+    stiffness: Float[Array, "... n n"],
+    iterations: int = 16,
+) -> Float[Array, "... n n"]:
+    """Viscous damping with ``zeta_i = g / 2`` in every in-vacuo mode of ``(M, K)``.
+
+    ``D = (G D_0 + D_0 G) / 2`` with ``G = diag(g_i)`` and ``D_0 = M (M^-1 K)^(1/2)``:
+    for equal ``g_i = g``, ``phi_i^T D phi_j = g omega_i delta_ij`` over the
+    mass-normalised modes, the viscous equivalent (at each mode's own frequency) of
+    the hysteretic ``g K``. For dofs that are not modes (a wing's nodal camber
+    fields, coupled through the skin and the consistent mass) this is the right
+    counterpart of :func:`modal_hysteretic_damping`; the diagonal
+    :func:`modal_viscous_damping` would damp each dof at its own, higher, frequency.
+
+    The matrix square root is the scaled Denman-Beavers iteration (Higham,
+    *Functions of Matrices*, 2008, Eq. 6.28 with determinantal scaling) of
+    ``L^-1 K L^-T`` (``M = L L^T``): no eigenvectors, so it stays differentiable
+    where modes are degenerate (identical strips). ``K`` must be positive definite.
+    """
+    L = jnp.linalg.cholesky(mass)
+    half = jnp.linalg.solve(L, jnp.swapaxes(jnp.linalg.solve(L, stiffness), -1, -2))
+    n = half.shape[-1]
+    y, z = half, jnp.broadcast_to(jnp.eye(n, dtype=half.dtype), half.shape)
+    for _ in range(iterations):
+        y_inv, z_inv = jnp.linalg.inv(y), jnp.linalg.inv(z)
+        log_det = jnp.linalg.slogdet(y)[1] + jnp.linalg.slogdet(z)[1]
+        mu = jnp.exp(-log_det / (2 * n))[..., None, None]
+        y, z = 0.5 * (mu * y + z_inv / mu), 0.5 * (mu * z + y_inv / mu)
+    root = 0.5 * (y + jnp.swapaxes(y, -1, -2))
+    d0 = L @ root @ jnp.swapaxes(L, -1, -2)
+    g = jnp.asarray(damping, dtype=float)
+    return 0.5 * (g[..., :, None] * d0 + d0 * g[..., None, :])
+
+
 def modal_hysteretic_damping(
     damping: Float[Array, "... n"], stiffness: Float[Array, "... n n"]
 ) -> Float[Array, "... n n"]:

@@ -65,7 +65,12 @@ from .camber_section import (
     modal_degree,
     plate_camber_inertia,
 )
-from .matrices import modal_aero, modal_hysteretic_damping, modal_mass, modal_viscous_damping
+from .matrices import (
+    equivalent_viscous_damping,
+    modal_aero,
+    modal_hysteretic_damping,
+    modal_mass,
+)
 
 __all__ = ["Wing", "wing", "generalized_modes", "mode_fields", "STATION_FIELDS"]
 
@@ -422,7 +427,7 @@ class Wing:
         system = AeroelasticSystem(
             mass=mass,
             stiffness=stiffness,
-            viscous_damping=modal_viscous_damping(g, frequencies, mass),
+            viscous_damping=equivalent_viscous_damping(g, mass, stiffness),
             hysteretic_damping=modal_hysteretic_damping(g, stiffness),
             apparent_mass=project(fe["apparent_mass"]),
             aero_damping=project(fe["aero_damping"]) * b_r,
