@@ -42,6 +42,7 @@ def reference_onset(section, lags, vmax, n=1500):
     return scipy.optimize.brentq(f, speeds[i - 1], speeds[i], xtol=1e-14)
 
 
+@pytest.mark.slow
 def test_confirmation_finds_a_pair_next_to_a_slow_real_root():
     """Fig. 13's one NOT_CONVERGED point (a = 0, kappa = 0.2): a slow real root
     (-5e-4) and a near-double root of the odd part of the polynomial once drew the

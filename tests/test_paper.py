@@ -130,6 +130,7 @@ def test_table1_row_wd02_wz05_is_the_model_not_the_solver():
     assert not _matches_printed(ref.eigenvector, TABLE_1_UNMATCHED[(0.2, 0.5)])
 
 
+@pytest.mark.slow
 def test_table1_row_wd08_wz1_lowest_crossing_is_near_rest():
     """The documented way row B&C (0.8, 1) differs: at g_s = 0 its lowest crossing is a mild
     instability near zero speed. [E] on a k grid reaching 3000 finds the neutral point

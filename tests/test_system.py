@@ -95,7 +95,7 @@ def test_dense_polynomial_equals_closed_form_for_three_dofs():
         np.testing.assert_allclose(dense, closed, rtol=0, atol=1e-14 * np.max(np.abs(closed)))
 
 
-@pytest.mark.parametrize("n", [4, 5])
+@pytest.mark.parametrize("n", [4, pytest.param(5, marks=pytest.mark.slow)])
 def test_polynomial_roots_are_numpy_eigenvalues(n):
     """chi(lambda / U, U) = 0 at NumPy's eigenvalues of A(U), for 4 and 5 dofs."""
     system = random_system(n, seed=n)
@@ -117,6 +117,7 @@ def _certified_case(n: int, seed: int):
     np.testing.assert_allclose(float(result.speed), reference, rtol=1e-8)
 
 
+@pytest.mark.slow
 def test_four_dof_system_flutter_speed_matches_numpy_scan():
     _certified_case(4, seed=1)
 
@@ -174,6 +175,7 @@ def test_an_uncoupled_extra_dof_leaves_the_section_flutter_speed():
     assert abs(complex(result.eigenvector[3])) < 1e-9
 
 
+@pytest.mark.slow
 def test_two_wake_channels_give_the_lower_section_and_say_not_certified():
     """Two uncoupled sections, one channel each: the lower onset, honestly uncertified."""
     first = jf.Section(**SECTION)

@@ -384,6 +384,7 @@ def test_plunge_pitch_against_theodorsen_determinant():
         np.testing.assert_allclose((e.speed, e.frequency, e.reduced_frequency), ref, rtol=1e-7)
 
 
+@pytest.mark.slow
 def test_hodges_pierce_typical_section():
     """[H] a = -1/5, e = -1/10 (x_alpha = 1/10), mu = 20, r^2 = 6/25, sigma = 2/5: flutter
     "around 2.2" (U/(b omega_theta)), pitch-branch flutter below the divergence speed."""
