@@ -133,8 +133,9 @@ class History(NamedTuple):
             ``(max_iterations,)``.
         constraint: normalised constraints ``c`` (>= 0 feasible), ``(max_iterations, m)``.
         multipliers: Lagrange multipliers, ``(max_iterations, m)``.
-        stationarity: projected-gradient norm of the augmented Lagrangian, ``(max_iterations,)``.
-        outer: outer (multiplier) iteration index, ``(max_iterations,)``.
+        stationarity: projected-gradient norm of the (augmented) Lagrangian, ``(max_iterations,)``.
+        outer: outer (multiplier) iteration index of the augmented Lagrangian; in
+            SQP, 1 where the point follows a Hessian reset, else 0, ``(max_iterations,)``.
         evaluations: cumulative flutter solves when the row was accepted, ``(max_iterations,)``.
         valid: rows filled, ``(max_iterations,)``.
     """

@@ -32,8 +32,8 @@ class LagApproximation:
         name: label used in reports and the command line (static).
     """
 
-    amplitudes: Array
-    poles: Array
+    amplitudes: Array | np.ndarray
+    poles: Array | np.ndarray
     name: str = dataclasses.field(default="custom", metadata=dict(static=True))
 
     @property

@@ -349,8 +349,8 @@ def modal_aero(
         damping=k * (p @ op.damping @ pt),
         stiffness=k * (p @ op.stiffness @ pt),
         circulation=k[..., 0] * (p @ op.circulation),
-        downwash_rate=op.downwash_rate @ pt,
-        downwash_displacement=op.downwash_displacement @ pt,
+        downwash_rate=jnp.asarray(op.downwash_rate) @ pt,
+        downwash_displacement=jnp.asarray(op.downwash_displacement) @ pt,
     )
 
 

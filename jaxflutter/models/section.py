@@ -71,6 +71,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import sys
+import types
 import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -280,7 +281,8 @@ def _mass_conditions(values: dict[str, Any], dofs: Sequence[str], xp) -> Any:
 def _user_stacklevel() -> int:
     """``stacklevel`` of the first frame outside this package (the user's call)."""
     package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    frame, level = sys._getframe(1), 1
+    frame: types.FrameType | None = sys._getframe(1)
+    level = 1
     while frame is not None:
         filename = frame.f_code.co_filename
         # "<string>": the __init__ that dataclasses generates

@@ -511,7 +511,7 @@ def _assemble(wing: Wing) -> dict[str, Array]:
     def strip_integral(scale: Array, local: Array) -> Array:
         return jnp.einsum("g,gid,gij,gje->de", weight * scale, q, local, q)
 
-    def gram(scale: Array, table: Array) -> Array:
+    def gram(scale: Array, table: ArrayLike) -> Array:
         return jnp.einsum("g,gd,ge->de", weight * scale, table, table)
 
     stiffness = gram(_at_points(wing.bending_stiffness, tables) / length**4, tables.curvature)

@@ -731,13 +731,13 @@ def _lowest_bracket(chi: Array, grid: Array, tol: float, n_lag: int, options: So
     cell = jnp.arange(n - 1)
     dip = _dips(grid, stable, margin, slope) & (cell + 1 < first)
     # The lowest n_dips cells with a dip (a sort under vmap costs more than the rest).
-    cells = []
+    lowest_cells = []
     remaining = dip
     for _ in range(options.n_dips):
         lowest = jnp.where(jnp.any(remaining), jnp.argmax(remaining), n - 2)
-        cells.append(lowest)
+        lowest_cells.append(lowest)
         remaining = remaining & (cell != lowest)
-    cells = jnp.stack(cells)
+    cells = jnp.stack(lowest_cells)
     hit = _search_dips(chi, grid[cells], grid[cells + 1], tol, n_lag, options.n_dip_steps)
     hump = dip[cells] & jnp.isfinite(hit)
     k = jnp.argmax(hump)

@@ -10,7 +10,7 @@ and an invalid lane become a :class:`~jaxflutter.solve.flutter.FlutterResult`.
 from __future__ import annotations
 
 import dataclasses
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -149,8 +149,8 @@ class Crossing(NamedTuple):
     rest_reduced_frequency: Array
     rest_eigenvector: Array
     finite: Array
-    uncertain_from: Array = jnp.inf
-    disputed: Array = False
+    uncertain_from: Array | float = jnp.inf
+    disputed: Array | bool = False
 
 
 def assemble_onset(
@@ -247,7 +247,7 @@ def assemble_onset(
     return masked(flutter), masked(onset), jnp.where(valid, u_div, nan)
 
 
-def describe_analysis(analysis: NamedTuple, separator: str | None) -> str:
+def describe_analysis(analysis: Any, separator: str | None) -> str:
     """Readable text of a V-g or p-k analysis: ``repr`` (``separator=None``) or a summary.
 
     The onset (:func:`~jaxflutter.solve.flutter.describe_onset`), the column of the
