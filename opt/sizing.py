@@ -394,6 +394,11 @@ def _backtracked_step(
     )
 
 
+def _solve_failed(flutter_status: Array) -> Array:
+    """A flutter solve that did not converge or gave non-finite numbers (its speed can be off)."""
+    return (flutter_status == Status.NOT_CONVERGED) | (flutter_status == Status.NON_FINITE)
+
+
 def _clip01(z: Array) -> Array:
     return jnp.clip(z, 0.0, 1.0)
 
@@ -489,9 +494,7 @@ def _augmented_lagrangian_loop(
         first = s.evaluations == 0
         # A trial whose flutter solve did not converge is treated like a failed
         # step (the line search backtracks to a nearby point): its speed can be off.
-        unconverged = (trial.flutter_status == Status.NOT_CONVERGED) | (
-            trial.flutter_status == Status.NON_FINITE
-        )
+        unconverged = _solve_failed(trial.flutter_status)
         numbers = jnp.isfinite(value_trial) & jnp.all(jnp.isfinite(trial.jac))
         finite = numbers & ~unconverged
         predicted = jnp.dot(s.grad, trial.z - s.base.z)  # < 0 along a descent step
@@ -543,9 +546,7 @@ def _augmented_lagrangian_loop(
             & (_projected_residual(z, grad_violation) <= o.tolerance)
             & (s.outer >= 1)
         )
-        bad_solve = (base.flutter_status == Status.NOT_CONVERGED) | (
-            base.flutter_status == Status.NON_FINITE
-        )
+        bad_solve = _solve_failed(base.flutter_status)
         failed = (first & ~numbers) | (kkt & bad_solve)
         stalled = inner_done & (stalls >= 2) & ~kkt
         stop = moved & (failed | (inner_done & (kkt | infeasible)) | stalled)

@@ -35,8 +35,6 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
-from jaxflutter.solve.flutter import Status
-
 from .sizing import (
     History,
     OptStatus,
@@ -47,6 +45,7 @@ from .sizing import (
     _projected_residual,
     _record,
     _select,
+    _solve_failed,
     _unevaluated_point,
 )
 
@@ -269,9 +268,7 @@ def sqp_loop(
     def body(s: SQPState) -> SQPState:
         trial = _evaluate_point(evaluate, s.z_trial, n_con)
         first = s.evaluations == 0
-        unconverged = (trial.flutter_status == Status.NOT_CONVERGED) | (
-            trial.flutter_status == Status.NON_FINITE
-        )
+        unconverged = _solve_failed(trial.flutter_status)
         numbers = jnp.isfinite(trial.f) & jnp.all(jnp.isfinite(trial.c))
         numbers = numbers & jnp.all(jnp.isfinite(trial.jac))
         merit_trial = merit(trial, s.mu)
@@ -314,14 +311,12 @@ def sqp_loop(
         )
         tiny = jnp.max(jnp.abs(d)) <= 1e-3 * o.tolerance
         infeasible = moved & tiny & (violation > o.constraint_tolerance) & jnp.any(elastic > 0)
-        bad_solve = (base.flutter_status == Status.NOT_CONVERGED) | (
-            base.flutter_status == Status.NON_FINITE
-        )
+        bad_solve = _solve_failed(base.flutter_status)
         failed = (first & ~numbers) | (kkt & bad_solve)
         # No progress: accepted points that neither lower the merit by 1e-8 (relative)
         # nor bring the stationarity below 0.9 of the best so far (a kink, e.g. nearly
         # degenerate critical modes, or rounding).
-        decrease = s.merit - merit(trial, s.mu) > 1e-8 * (1.0 + jnp.abs(s.merit))
+        decrease = s.merit - merit_trial > 1e-8 * (1.0 + jnp.abs(s.merit))
         progress = decrease | (stationarity < 0.9 * s.best) | (violation > o.constraint_tolerance)
         stuck = jnp.where(accept, jnp.where(progress, 0, s.stuck + 1), s.stuck).astype(i32)
         stalled = stalled | (stuck >= o.max_stuck)
@@ -344,10 +339,9 @@ def sqp_loop(
         shrunk = _backtracked_step(s.step, s.slope, merit_trial, s.merit, numbers)
 
         row = jnp.minimum(s.k, o.max_iterations - 1)
-        recorded = accept
-        hist = _record(s.hist, row, recorded, to_physical(z), base, lam, stationarity, s.failures,
+        hist = _record(s.hist, row, accept, to_physical(z), base, lam, stationarity, s.failures,
                        s.evaluations + 1)  # fmt: skip
-        k = s.k + recorded.astype(i32)
+        k = s.k + accept.astype(i32)
         evaluations = s.evaluations + 1
         cap = (k >= o.max_iterations) | (evaluations >= o.max_evaluations)
         step = jnp.where(moved, 1.0, shrunk)

@@ -118,13 +118,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--max-iterations must be in [1, {MAX_ITERATIONS}], got {args.max_iterations}"
         )
+    is_wing = _is_wing_file(args.design)
     if args.tolerance is None:
-        args.tolerance = 1e-6 if _is_wing_file(args.design) else 1e-7
+        args.tolerance = 1e-6 if is_wing else 1e-7
     # A KKT tolerance of 1 or more accepts the starting point as optimal.
     if not 0 < args.tolerance < 1:
         raise ValueError(f"--tolerance must be in (0, 1), got {args.tolerance:g}")
     check_output("--plot", args.plot)  # before the sizing loop, not after it
-    if _is_wing_file(args.design):
+    if is_wing:
         from ..models.wing_design import read_wing_file
 
         design = read_wing_file(args.design)
