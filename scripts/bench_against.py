@@ -7,8 +7,9 @@ output line of the benchmark whose words match between the two trees is
 printed once with each number as ``baseline -> current (ratio current /
 baseline)``, the median over the rounds.
 
-Usage: python scripts/bench_against.py REVISION SCRIPT [--rounds N] [-- SCRIPT_ARGS...]
-e.g.   python scripts/bench_against.py e1a299c scripts/bench_sweep.py -- 200 500
+Usage: python scripts/bench_against.py [--rounds N] REVISION SCRIPT [SCRIPT_ARGS...]
+e.g.   python scripts/bench_against.py --rounds 3 e1a299c scripts/bench_sweep.py 200 500
+(``--rounds`` goes before REVISION: after SCRIPT every word is the script's.)
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ import scipy.optimize
 import scipy.special
 
 import jaxflutter as jf
+from jaxflutter.cli import programs
 
 # The command line's caches stay out of the test process: main() run in-process would
 # otherwise switch on JAX's persistent cache in the user's home for every later test.
@@ -76,6 +77,7 @@ def _release_compiled_programs():
     """
     yield
     jax.clear_caches()
+    programs._LOADED.clear()  # the command line's executables (not in JAX's caches)
     gc.collect()
     _return_freed_memory()
 

@@ -51,15 +51,17 @@ def test_roots_are_the_eigenvalues_over_speed(dofs, wake):
             )
 
 
+@pytest.mark.parametrize("rolled", [False, True], ids=["unrolled", "rolled"])
 @pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS, WAKES)))
-def test_routh_test_agrees_with_eigenvalues(dofs, wake):
-    """Routh-Hurwitz says stable exactly where NumPy's max Re(eig) < tol (away from |g| < 1e-9)."""
+def test_routh_test_agrees_with_eigenvalues(dofs, wake, rolled):
+    """Routh-Hurwitz says stable exactly where NumPy's max Re(eig) < tol (away from |g| < 1e-9),
+    with the array written out and rolled into a loop."""
     lags, tol = WAKES[wake], 1e-10
     speeds = np.linspace(0.005, 5.0, 200)
     for section in random_sections(1, 4, dofs):
         coefficients = state_matrix_coefficients(section, lags)
         chi = characteristic_polynomial(coefficients, section.n_dof, lags.poles)
-        stable = np.asarray(routh_stable(chi, jnp.asarray(speeds), tol))
+        stable = np.asarray(routh_stable(chi, jnp.asarray(speeds), tol, rolled))
         growth = np.array(
             [np.linalg.eigvals(np.asarray(coefficients.at(u))).real.max() for u in speeds]
         )
@@ -67,23 +69,25 @@ def test_routh_test_agrees_with_eigenvalues(dofs, wake):
         np.testing.assert_array_equal(stable[decided], (growth < tol)[decided])
 
 
-def test_routh_test_is_never_stable_on_nan():
+@pytest.mark.parametrize("rolled", [False, True], ids=["unrolled", "rolled"])
+def test_routh_test_is_never_stable_on_nan(rolled):
     """Non-finite coefficients never pass as stable."""
     chi = jnp.full((5, 3), jnp.nan)
-    assert not bool(routh_stable(chi, 1.0, 1e-10))
+    assert not bool(routh_stable(chi, 1.0, 1e-10, rolled))
 
 
-def test_routh_test_on_closed_form_polynomials():
+@pytest.mark.parametrize("rolled", [False, True], ids=["unrolled", "rolled"])
+def test_routh_test_on_closed_form_polynomials(rolled):
     """Polynomials with known roots: s^3 + s^2 + 2 s + 24 = (s + 3)(s^2 - 2 s + 8) has
     roots 1 +- i sqrt(7) (unstable); (s + 0.001)(s + 2)(s + 3) is stable, and unstable for
     a threshold below its slowest root, Re(s) < -0.002."""
     # chi[k, 0] = coefficient of sigma^k at any U (no U dependence).
     unstable = jnp.array([[24.0], [2.0], [1.0], [1.0]])
     stable = jnp.asarray(np.poly([-0.001, -2.0, -3.0])[::-1, None].copy())
-    assert not bool(routh_stable(unstable, 1.0, 0.0))
-    assert bool(routh_stable(stable, 1.0, 0.0))
-    assert bool(routh_stable(stable, 1.0, 1e-3))
-    assert not bool(routh_stable(stable, 1.0, -2e-3))
+    assert not bool(routh_stable(unstable, 1.0, 0.0, rolled))
+    assert bool(routh_stable(stable, 1.0, 0.0, rolled))
+    assert bool(routh_stable(stable, 1.0, 1e-3, rolled))
+    assert not bool(routh_stable(stable, 1.0, -2e-3, rolled))
 
 
 @pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS[:3], ["jones", "fit"])))
@@ -107,7 +111,8 @@ def test_hurwitz_determinant_is_orlandos_product_of_root_sums(dofs, wake):
             assert abs(expected.imag) <= 1e-9 * abs(expected)
 
 
-def test_hurwitz_margin_slope_matches_numpy_pair_sums():
+@pytest.mark.parametrize("rolled", [False, True], ids=["unrolled", "rolled"])
+def test_hurwitz_margin_slope_matches_numpy_pair_sums(rolled):
     """h'(U) that hurwitz_screen reports equals d/dU of Orlando's
     log |prod_{i<j} (lambda_i + lambda_j)| - (n_lag (n_lag - 1) / 2) log U, the margin
     written in NumPy's eigenvalues (all pairs; h's definition), by central
@@ -125,9 +130,32 @@ def test_hurwitz_margin_slope_matches_numpy_pair_sums():
         return total - n_lag * (n_lag - 1) / 2 * np.log(u)
 
     speeds = np.array([0.3, 0.38, 0.405, 0.5, 0.55, 0.62, 0.66])
-    _, _, slope = hurwitz_screen(chi, jnp.asarray(speeds), 0.0, n_lag, slope=True)
+    _, _, slope = hurwitz_screen(chi, jnp.asarray(speeds), 0.0, n_lag, True, rolled)
     step = 1e-5
     numpy_slope = [
         (log_margin(u * (1 + step)) - log_margin(u * (1 - step))) / (2 * step * u) for u in speeds
     ]
     np.testing.assert_allclose(np.asarray(slope), numpy_slope, rtol=1e-6)
+
+
+def test_rolled_and_unrolled_routh_arrays_agree():
+    """Consistency check (two code paths, not validation): the Routh array rolled into a
+    loop is the written-out one's arithmetic, so the Hurwitz margins and their slopes
+    agree to round-off and the flutter solve with ``rolled_routh`` gives the default's
+    onset."""
+    lags = jf.FIT8
+    speeds = jnp.linspace(0.01, 5.0, 101)
+    for section in random_sections(3, 3, "plunge,pitch,camber"):
+        coefficients = state_matrix_coefficients(section, lags)
+        chi = characteristic_polynomial(coefficients, 3, lags.poles)
+        unrolled = hurwitz_screen(chi, speeds, 1e-10, 8, True, False)
+        rolled = hurwitz_screen(chi, speeds, 1e-10, 8, True, True)
+        np.testing.assert_array_equal(np.asarray(rolled[0]), np.asarray(unrolled[0]))
+        # Round-off differs (XLA contracts multiply-adds differently in a loop body and
+        # in straight-line code), and the slope amplifies it by the dips' sharpness.
+        for ours, theirs in zip(rolled[1:], unrolled[1:], strict=True):
+            np.testing.assert_allclose(np.asarray(ours), np.asarray(theirs), rtol=1e-9, atol=1e-12)
+        default = jf.flutter_speed(section, lags)
+        looped = jf.flutter_speed(section, lags, options=jf.SolverOptions(rolled_routh=True))
+        assert int(looped.status) == int(default.status)
+        assert float(looped.speed) == pytest.approx(float(default.speed), rel=1e-12)

@@ -611,10 +611,11 @@ def test_table_options_bad_input(capsys, args, needle):
 
 @pytest.mark.slow
 def test_flutter_command_stores_its_program_once(tmp_path):
-    """``flutter`` stores its traced program (jax.export) on the first run and loads it on
-    the next (same signature: another --vmax and --kappa); the loaded program gives the
-    library's flutter_speed. A different dof set is a different program. Subprocesses:
-    the store is per cache folder."""
+    """``flutter`` stores its compiled program on the first run and loads it on the next
+    (same signature: another --vmax and --kappa); the loaded program gives the
+    library's flutter_speed. A damaged file is compiled again and replaced, with the
+    same answer. A different dof set is a different program. Subprocesses: the store
+    is per cache folder."""
     import os
 
     import jaxflutter as jf
@@ -643,6 +644,10 @@ def test_flutter_command_stores_its_program_once(tmp_path):
     direct = jf.flutter_speed(jf.thin_plate_section(0.0, 0.1, 1.0, 0.1), jf.FIT8, 4.0)
     assert loaded["speed"] == pytest.approx(float(direct.speed), rel=1e-12)
     assert loaded["kind"] == jf.Kind(direct.kind).name.lower()
+    stored = tmp_path / "cache" / "programs" / first[0]
+    stored.write_bytes(stored.read_bytes()[:1000])  # a truncated write
+    again = run("--kappa", "0.1", "--wz", "1", "--wd", "0.1", "--vmax", "4")
+    assert again == loaded and stored.stat().st_size > 1000
     run("--dofs", "plunge,pitch", "--kappa", "0.2", "--wz", "0.5")
     assert len(programs()) == 2
 

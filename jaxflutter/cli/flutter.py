@@ -8,11 +8,13 @@ import numpy as np
 
 from ..solve.divergence import divergence_speed
 from ..solve.flutter import (
+    DEFAULT_OPTIONS,
     FlutterResult,
     IntervalArrays,
     Kind,
     Status,
     flutter_speed,
+    flutter_speed_and_divergence,
     interval_arrays,
     intervals_from_arrays,
 )
@@ -37,6 +39,10 @@ from .design_support import (
 from .tables import DAMPING_CONVENTION, add_table_options, check_table_options, mode_curves
 
 METHODS = ("statespace", "vg", "pk")
+
+#: A command solves one section, so compiling its program costs far more than
+#: running it: the Routh arrays are evaluated in loops (the same arithmetic).
+SINGLE_SOLVE = DEFAULT_OPTIONS._replace(rolled_routh=True)
 
 
 def register(sub) -> None:
@@ -70,7 +76,7 @@ def register(sub) -> None:
 def solve(section, method: str, aero: str, vmax: float):
     """The flutter result of ``method`` with wake ``aero`` (the API call the command makes)."""
     if method == "statespace":
-        return flutter_speed(section, lags_from_name(aero), vmax)
+        return flutter_speed(section, lags_from_name(aero), vmax, SINGLE_SOLVE)
     from ..solve import pk, vg
 
     wake = "exact" if aero == "exact" else lags_from_name(aero)
@@ -89,9 +95,14 @@ def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
 
     def compute(*leaves):
         section, vmax = jax.tree_util.tree_unflatten(treedef, leaves)
-        result = solve(section, method, aero, vmax)
-        intervals = interval_arrays(section, interval_lags, vmax)
-        return (*result, divergence_speed(section), *intervals)
+        if method == "statespace":  # the onset solve finds the divergence speed on the way
+            result, divergence = flutter_speed_and_divergence(
+                section, lags_from_name(aero), vmax, SINGLE_SOLVE
+            )
+        else:
+            result, divergence = solve(section, method, aero, vmax), divergence_speed(section)
+        intervals = interval_arrays(section, interval_lags, vmax, rolled_routh=True)
+        return (*result, divergence, *intervals)
 
     out = stored_call("flutter", compute, leaves, (str(treedef), method, aero))
     n = len(FlutterResult._fields)

@@ -257,6 +257,34 @@ def _shifted(chi: Array, speed: ArrayLike, tol: float) -> list[Array]:
     return [c[k] + (k + 1) * h * c[k + 1] for k in range(len(c) - 1)] + [c[-1]]
 
 
+def _shifted_rows(chi: Array, speed: ArrayLike, tol: float) -> Array:
+    """:func:`_shifted` as one array of shape ``(m + 1,)`` plus the shape of ``speed``."""
+    speed = jnp.asarray(speed)
+    rows = chi.reshape(chi.shape + (1,) * speed.ndim)
+    value = rows[:, -1] * jnp.ones_like(speed)
+    for p in range(chi.shape[1] - 2, -1, -1):
+        value = value * speed + rows[:, p]
+    h = tol / speed
+    weights = np.arange(1, chi.shape[0]).reshape((-1,) + (1,) * speed.ndim)
+    return value.at[:-1].add(weights * h * value[1:])
+
+
+def _first_column(chi: Array, speed: ArrayLike, tol: float, rolled: bool) -> list[Array]:
+    """Routh first column of ``chi(., U)`` shifted to ``Re = tol``, one entry per row.
+
+    Written out entry by entry (``rolled=False``), the array's ~``m^2 / 4``
+    divisions and differences fuse into straight-line code: fastest to run on
+    batches. That code is also dozens of kernels per call site, and compiling
+    them dominates a single solve's start-up; ``rolled=True`` keeps the rows
+    as arrays and loops over them (``lax.scan``, a few kernels): the same
+    arithmetic in the same order, compiled in about half the time, run a few
+    times slower in batches.
+    """
+    if rolled:
+        return _routh_column_rolled(_shifted_rows(chi, speed, tol))
+    return _routh_column(_shifted(chi, speed, tol))
+
+
 def _routh_column(c: list[Array]) -> list[Array]:
     """First column of the Routh array of ``sum c_k s^k`` (leading coefficient scaled to 1)."""
     m = len(c) - 1
@@ -274,13 +302,40 @@ def _routh_column(c: list[Array]) -> list[Array]:
     return first_column
 
 
-def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Bool[Array, ...]:
+def _routh_column_rolled(c: Array) -> list[Array]:
+    """:func:`_routh_column` of ascending coefficients ``c`` of shape ``(m + 1, ...)``, in a loop.
+
+    The rows are padded with zeros to one length, so a row's missing last
+    entry enters as ``0`` exactly as in the written-out array.
+    """
+    m = c.shape[0] - 1
+    descending = c[::-1] / c[m]
+    previous, current = descending[0::2], descending[1::2]
+    if current.shape[0] < previous.shape[0]:
+        current = jnp.concatenate([current, jnp.zeros_like(previous[:1])])
+
+    def next_row(rows, _):
+        previous, current = rows
+        ratio = previous[0] / current[0]
+        row = jnp.concatenate([previous[1:] - ratio * current[1:], jnp.zeros_like(previous[:1])])
+        return (current, row), row[0]
+
+    _, rest = jax.lax.scan(next_row, (previous, current), length=m - 1)
+    return [previous[0], current[0], *rest]
+
+
+def routh_stable(
+    chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float, rolled: bool = False
+) -> Bool[Array, ...]:
     """Routh-Hurwitz test: every eigenvalue of ``A(U)`` has ``Re lambda < tol``.
 
     Args:
         chi: :func:`characteristic_polynomial` of one section.
         speed: speeds ``U > 0`` of any shape.
         tol: growth-rate threshold (``1 / time`` in units of ``1 / omega_alpha``).
+        rolled: evaluate the Routh array's rows in a loop (static): the same arithmetic,
+            compiled in about half the time and run a few times slower on batches;
+            for single solves, where compiling dominates.
 
     The polynomial is shifted by ``sigma -> sigma + tol / U`` to first order
     (the square of the shift is below round-off for the speeds and tolerances
@@ -288,7 +343,7 @@ def routh_stable(chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float) -> Boo
     of the Routh array is positive; NaN compares False, so non-finite input is
     never stable. Returns a boolean array of the shape of ``speed``.
     """
-    first_column = _routh_column(_shifted(chi, speed, tol))
+    first_column = _first_column(chi, speed, tol, rolled)
     stable = first_column[1] > 0
     for entry in first_column[2:]:
         stable = stable & (entry > 0)
@@ -306,12 +361,11 @@ def hurwitz_determinant(
     complex pair reaches the line. It is the product of the Routh
     first-column entries ``r_1 ... r_{m-1}``. Shape of ``speed``.
     """
-    return _hurwitz_product(_shifted(chi, speed, tol))
+    return _hurwitz_product(_first_column(chi, speed, tol, False))
 
 
-def _hurwitz_product(c: list[Array]) -> Array:
-    """``Delta_{m-1}`` of the polynomial with ascending coefficients ``c``: ``r_1 ... r_{m-1}``."""
-    column = _routh_column(c)
+def _hurwitz_product(column: list[Array]) -> Array:
+    """``Delta_{m-1} = r_1 ... r_{m-1}`` from the Routh first ``column`` ``r_0 ... r_m``."""
     out = jnp.ones_like(column[0])
     for entry in column[1:-1]:
         out = out * entry
@@ -334,7 +388,12 @@ def _log_margin(column: list[Array], speed: Array, exponent: int) -> Array:
 
 
 def hurwitz_screen(
-    chi: Float[Array, "m1 q"], speed: ArrayLike, tol: float, n_lag: int, slope: bool = False
+    chi: Float[Array, "m1 q"],
+    speed: ArrayLike,
+    tol: float,
+    n_lag: int,
+    slope: bool = False,
+    rolled: bool = False,
 ) -> tuple[Array, ...]:
     """Routh-Hurwitz stability at ``speed`` and the Hurwitz margin ``h(U)``.
 
@@ -352,14 +411,14 @@ def hurwitz_screen(
     also ``dh/dU``, exact, by forward-mode differentiation through the Routh
     array (the tangents ride in the same fused kernels as the values: cheaper
     than a second array for a difference quotient, and exact where one would
-    lose digits to cancellation).
+    lose digits to cancellation). ``rolled`` as for :func:`routh_stable`.
     """
     speed = jnp.asarray(speed, dtype=float)
     m = chi.shape[0] - 1
     exponent = m * (m - 1) // 2 - n_lag * (n_lag - 1) // 2
 
     def screen(u: Array) -> tuple[Array, Array]:
-        column = _routh_column(_shifted(chi, u, tol))
+        column = _first_column(chi, u, tol, rolled)
         stable = column[1] > 0
         for entry in column[2:]:
             stable = stable & (entry > 0)
@@ -423,7 +482,7 @@ def crossing_eigenvalue_estimate(
 
 
 def crossing_kinds(
-    chi: Float[Array, "m1 q"], lo: ArrayLike, hi: ArrayLike, tol: float
+    chi: Float[Array, "m1 q"], lo: ArrayLike, hi: ArrayLike, tol: float, rolled: bool = False
 ) -> tuple[Array, Array]:
     """``(allow_real, allow_pair)``: which kind of root crossed ``Re = tol`` in ``[lo, hi]``.
 
@@ -431,10 +490,11 @@ def crossing_kinds(
     coefficient) changes sign, a pair where the Hurwitz determinant
     ``Delta_{m-1}`` does (Orlando). Where exactly one of them changes sign,
     only that kind is allowed; otherwise (both, or neither: a bracket too
-    coarse to tell) both are.
+    coarse to tell) both are. ``rolled`` as for :func:`routh_stable`.
     """
-    c = _shifted(chi, jnp.stack([jnp.asarray(lo), jnp.asarray(hi)]), tol)
-    constant, hurwitz = c[0] > 0, _hurwitz_product(c) > 0
+    ends = jnp.stack([jnp.asarray(lo), jnp.asarray(hi)])
+    constant = _shifted(chi, ends, tol)[0] > 0
+    hurwitz = _hurwitz_product(_first_column(chi, ends, tol, rolled)) > 0
     real, pair = constant[0] != constant[1], hurwitz[0] != hurwitz[1]
     return real | ~pair, pair | ~real
 

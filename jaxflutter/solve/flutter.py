@@ -29,6 +29,7 @@ whether it converged.
 from __future__ import annotations
 
 import enum
+import functools
 from typing import NamedTuple
 
 import jax
@@ -154,6 +155,9 @@ class SolverOptions(NamedTuple):
             a grid step) examined below the first unstable grid speed; more
             dips than this, none unstable, make the status ``NOT_CERTIFIED``.
         n_dip_steps: golden-section steps that search each dip.
+        rolled_routh: evaluate the Routh arrays in loops (``"polynomial"``): the same
+            arithmetic, compiled in about half the time and run a few times slower on
+            batches; for single solves, where compiling dominates (the command line).
     """
 
     n_grid: int = 40
@@ -168,6 +172,7 @@ class SolverOptions(NamedTuple):
     n_low: int = 12
     n_dips: int = 2
     n_dip_steps: int = 20
+    rolled_routh: bool = False
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -675,7 +680,9 @@ def _dips(grid: Array, stable: Array, margin: Array, slope: Array) -> Array:
     return stable[:-1] & stable[1:] & interior & bends & (width > 0)
 
 
-def _search_dips(chi: Array, lo: Array, hi: Array, tol: float, n_lag: int, n_steps: int) -> Array:
+def _search_dips(
+    chi: Array, lo: Array, hi: Array, tol: float, n_lag: int, n_steps: int, rolled: bool
+) -> Array:
     """Lowest Routh-unstable trial speed of a golden-section search of ``h`` on each ``[lo, hi]``.
 
     The search heads for the bottom of the dip (where the pair comes closest
@@ -689,7 +696,7 @@ def _search_dips(chi: Array, lo: Array, hi: Array, tol: float, n_lag: int, n_ste
         low_left = h_left <= h_right
         lo, hi = jnp.where(low_left, lo, left), jnp.where(low_left, right, hi)
         trial = jnp.where(low_left, hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo))
-        stable_trial, h_trial = hurwitz_screen(chi, trial, tol, n_lag)
+        stable_trial, h_trial = hurwitz_screen(chi, trial, tol, n_lag, rolled=rolled)
         hit = jnp.where(~stable_trial, jnp.minimum(hit, trial), hit)
         left, right = jnp.where(low_left, trial, right), jnp.where(low_left, left, trial)
         h_left, h_right = (
@@ -699,7 +706,7 @@ def _search_dips(chi: Array, lo: Array, hi: Array, tol: float, n_lag: int, n_ste
         return lo, hi, left, right, h_left, h_right, hit
 
     left, right = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-    stable_ends, h_ends = hurwitz_screen(chi, jnp.stack([left, right]), tol, n_lag)
+    stable_ends, h_ends = hurwitz_screen(chi, jnp.stack([left, right]), tol, n_lag, rolled=rolled)
     hit = jnp.min(jnp.where(stable_ends, jnp.inf, jnp.stack([left, right])), axis=0)
     state = (lo, hi, left, right, h_ends[0], h_ends[1], hit)
     return jax.lax.fori_loop(0, n_steps, golden, state)[-1]
@@ -721,7 +728,7 @@ def _lowest_bracket(chi: Array, grid: Array, tol: float, n_lag: int, options: So
     # 60 times over (each Routh entry is its own small kernel under vmap), the
     # whole grid at once makes the batch's arrays spill from cache.
     stable, margin, slope = jax.lax.map(
-        lambda u: hurwitz_screen(chi, u, tol, n_lag, slope=True),
+        lambda u: hurwitz_screen(chi, u, tol, n_lag, slope=True, rolled=options.rolled_routh),
         grid,
         batch_size=-(-grid.shape[0] // 2),
     )
@@ -738,7 +745,9 @@ def _lowest_bracket(chi: Array, grid: Array, tol: float, n_lag: int, options: So
         lowest_cells.append(lowest)
         remaining = remaining & (cell != lowest)
     cells = jnp.stack(lowest_cells)
-    hit = _search_dips(chi, grid[cells], grid[cells + 1], tol, n_lag, options.n_dip_steps)
+    hit = _search_dips(
+        chi, grid[cells], grid[cells + 1], tol, n_lag, options.n_dip_steps, options.rolled_routh
+    )
     hump = dip[cells] & jnp.isfinite(hit)
     k = jnp.argmax(hump)
     any_hump = jnp.any(hump)
@@ -782,14 +791,14 @@ def _polynomial_bracket_and_refine(
     left, right)``, ``lambda(root)`` extrapolated to first order over the
     final step.
     """
-    tol = options.growth_tolerance
+    tol, rolled = options.growth_tolerance, options.rolled_routh
     n_lag = poles.shape[0]
     vmax = jnp.asarray(vmax, dtype=float)
     chi = characteristic_polynomial(coefficients, n_dof, poles)
     grid = screening_grid(vmax, static_divergence, options)
     grid_lo, grid_hi, found, first, certified = _lowest_bracket(chi, grid, tol, n_lag, options)
     low = [grid_hi / 64.0, grid_hi / 4096.0]
-    low_stable = [routh_stable(chi, u, tol) for u in low]
+    low_stable = [routh_stable(chi, u, tol, rolled) for u in low]
     at_bottom = found & (first == 0)
     grid_lo = jnp.where(at_bottom, jnp.where(low_stable[0], low[0], low[1]), grid_lo)
     unbracketed = at_bottom & ~low_stable[0] & ~low_stable[1]
@@ -797,13 +806,13 @@ def _polynomial_bracket_and_refine(
     def bisect(_, bracket):
         lo, hi = bracket
         mid = 0.5 * (lo + hi)
-        stable = routh_stable(chi, mid, tol)
+        stable = routh_stable(chi, mid, tol, rolled)
         return jnp.where(stable, mid, lo), jnp.where(stable, hi, mid)
 
     lo, hi = jax.lax.fori_loop(0, options.n_polish, bisect, (grid_lo, grid_hi))
     active = found & ~unbracketed
     x = jnp.where(active, hi, jnp.where(unbracketed, grid_lo, vmax))
-    kinds = crossing_kinds(chi, lo, hi, tol)
+    kinds = crossing_kinds(chi, lo, hi, tol, rolled)
     if options.confirm == "reduced":
         value, d_lambda, left, right = _reduced_confirm(coefficients, chi, n_dof, x, tol, kinds)
     elif options.confirm == "inverse":
@@ -818,7 +827,7 @@ def _polynomial_bracket_and_refine(
     snap = (
         (jnp.abs(jnp.imag(value)) <= options.frequency_tolerance * frequency_scale)
         & (jnp.abs(nearest - x) <= 1e-4 * x)
-        & routh_stable(chi, nearest * (1.0 - 1e-9), tol)
+        & routh_stable(chi, nearest * (1.0 - 1e-9), tol, rolled)
     )
     # Where g is nearly flat in U (very low speed) the growth rate at the
     # tolerance to within 1e-3 of it is as good a test as the step.
@@ -829,7 +838,7 @@ def _polynomial_bracket_and_refine(
     # Unstable from rest: growth is above round-off already at 1/8 of the
     # onset, i.e. the onset reported is only where growth exceeds `tol`, not
     # a crossing.
-    from_rest = unbracketed | (found & ~routh_stable(chi, root / 8.0, _ROUND_OFF_GROWTH))
+    from_rest = unbracketed | (found & ~routh_stable(chi, root / 8.0, _ROUND_OFF_GROWTH, rolled))
     finite = jnp.all(jnp.isfinite(chi)) & (~active | jnp.isfinite(value))
     value = value + d_lambda * (root - x)
     root = jnp.where(found, root, vmax)
@@ -1132,14 +1141,16 @@ class UnstableInterval(NamedTuple):
     dominant_dof: str
 
 
-@jax.jit
-def _routh_bisect(chi: Array, lo: Array, hi: Array, lo_stable: Array, tol: float) -> Array:
+@functools.partial(jax.jit, static_argnames="rolled")
+def _routh_bisect(
+    chi: Array, lo: Array, hi: Array, lo_stable: Array, tol: float, rolled: bool
+) -> Array:
     """Stability transitions in brackets ``[lo, hi]`` (any shape), by 60 Routh bisections."""
 
     def step(_, bracket):
         lo, hi = bracket
         mid = 0.5 * (lo + hi)
-        same = routh_stable(chi, mid, tol) == lo_stable
+        same = routh_stable(chi, mid, tol, rolled) == lo_stable
         return jnp.where(same, mid, lo), jnp.where(same, hi, mid)
 
     lo, hi = jax.lax.fori_loop(0, 60, step, (lo, hi))
@@ -1173,6 +1184,7 @@ def interval_arrays(
     vmax: ArrayLike,
     n_grid: int = 400,
     growth_tolerance: float = DEFAULT_OPTIONS.growth_tolerance,
+    rolled_routh: bool = False,
 ) -> IntervalArrays:
     """Every stability transition in ``(0, vmax]``, in fixed-shape arrays (jittable).
 
@@ -1182,7 +1194,8 @@ def interval_arrays(
     the samples in speed order give the transitions, each bisected to round-off.
     A system beyond :func:`certifiable` is screened by eig on the same grid
     instead (no hump search) and bisected on ``max Re lambda``.
-    ``n_grid`` and ``growth_tolerance`` are static.
+    ``n_grid``, ``growth_tolerance`` and ``rolled_routh`` (as in :class:`SolverOptions`)
+    are static.
     """
     tol = float(growth_tolerance)
     system = as_system(model)
@@ -1193,12 +1206,12 @@ def interval_arrays(
         poles = jnp.asarray(lags.poles) / system.wake_scale[0]
         chi = characteristic_polynomial(coefficients, system.n_dof, poles)
         n_lag = poles.shape[0]
-        stable, margin, slope = hurwitz_screen(chi, grid, tol, n_lag, True)
-        hits = _search_dips(chi, grid[:-1], grid[1:], tol, n_lag, 40)
+        stable, margin, slope = hurwitz_screen(chi, grid, tol, n_lag, True, rolled_routh)
+        hits = _search_dips(chi, grid[:-1], grid[1:], tol, n_lag, 40, rolled_routh)
         hits = jnp.where(_dips(grid, stable, margin, slope), hits, jnp.inf)
 
         def bisect(lo, hi, lo_stable):
-            return _routh_bisect(chi, lo, hi, lo_stable, tol)
+            return _routh_bisect(chi, lo, hi, lo_stable, tol, rolled_routh)
 
     else:
         stable = jax.vmap(lambda u: _eig_stable(coefficients, u, tol))(grid)
@@ -1249,7 +1262,9 @@ def _eig_bisect(
     return 0.5 * (lo + hi)
 
 
-_interval_arrays_jit = jax.jit(interval_arrays, static_argnames=("n_grid", "growth_tolerance"))
+_interval_arrays_jit = jax.jit(
+    interval_arrays, static_argnames=("n_grid", "growth_tolerance", "rolled_routh")
+)
 
 
 def intervals_from_arrays(model: Model, arrays: IntervalArrays) -> list[UnstableInterval]:
@@ -1295,7 +1310,13 @@ def unstable_intervals(
     :func:`certifiable` are screened by eig (no search for humps narrower than a step).
     """
     _check_inputs(model, vmax)
+    # One model at a time, so compiling dominates: the rolled Routh array.
     arrays = _interval_arrays_jit(
-        model, lags, vmax, n_grid=n_grid, growth_tolerance=float(growth_tolerance)
+        model,
+        lags,
+        vmax,
+        n_grid=n_grid,
+        growth_tolerance=float(growth_tolerance),
+        rolled_routh=True,
     )
     return intervals_from_arrays(model, arrays)
