@@ -611,11 +611,11 @@ def test_table_options_bad_input(capsys, args, needle):
 
 @pytest.mark.slow
 def test_flutter_command_stores_its_program_once(tmp_path):
-    """``flutter`` stores its compiled program on the first run and loads it on the next
-    (same signature: another --vmax and --kappa); the loaded program gives the
-    library's flutter_speed. A damaged file is compiled again and replaced, with the
-    same answer. A different dof set is a different program. Subprocesses: the store
-    is per cache folder."""
+    """``flutter`` stores its two compiled programs (onset, stability transitions) on the
+    first run and loads them on the next (same signature: another --vmax and --kappa);
+    the loaded program gives the library's flutter_speed. A damaged file is compiled
+    again and replaced, with the same answer. A different dof set is a different pair
+    of programs. Subprocesses: the store is per cache folder."""
     import os
 
     import jaxflutter as jf
@@ -638,7 +638,7 @@ def test_flutter_command_stores_its_program_once(tmp_path):
 
     run("--kappa", "0.2", "--wz", "1", "--wd", "0.1")
     first = programs()
-    assert len(first) == 1 and first[0].startswith("flutter-")
+    assert [name.split("-")[0] for name in first] == ["flutter", "intervals"]
     loaded = run("--kappa", "0.1", "--wz", "1", "--wd", "0.1", "--vmax", "4")
     assert programs() == first
     direct = jf.flutter_speed(jf.thin_plate_section(0.0, 0.1, 1.0, 0.1), jf.FIT8, 4.0)
@@ -649,7 +649,7 @@ def test_flutter_command_stores_its_program_once(tmp_path):
     again = run("--kappa", "0.1", "--wz", "1", "--wd", "0.1", "--vmax", "4")
     assert again == loaded and stored.stat().st_size > 1000
     run("--dofs", "plunge,pitch", "--kappa", "0.2", "--wz", "0.5")
-    assert len(programs()) == 2
+    assert len(programs()) == 4
 
 
 # ---- camber modes of any order (--camber-modes, --camber-shape, transfer generalised forces) ----

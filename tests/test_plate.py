@@ -169,7 +169,10 @@ def test_half_model_matches_full_plate():
     u = P.cantilever_plate_deflection(x, y, load, **kw)
     row = COARSE.half_span_elements
     c0, c1, delta = P.camber_fit(x, u[row, :, 0], u[row, :, 1])
-    assert abs(float(c1)) < 1e-12 * abs(float(delta))
+    # c1 vanishes by symmetry; what is left is the solve's round-off, bounded by
+    # eps * cond(K) = 2.2e-16 * 5.7e6 = 1.3e-9 for this mesh's assembled stiffness
+    # (an asymmetric element or load would give c1 / delta of order 1e-2).
+    assert abs(float(c1)) < 1.3e-9 * abs(float(delta))
     full = float(a_force / delta)
     assert full == pytest.approx(P.camber_stiffness(1.5, 0.3, mesh=P.PlateMesh(8, 12),
                                                     load="three_point"), rel=1e-10)  # fmt: skip

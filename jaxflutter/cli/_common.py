@@ -15,8 +15,13 @@ import numpy as np
 
 from ..models.camber_section import MAX_CAMBER_MODES, CamberSection, camber_section
 from ..models.section import Section, parse_dofs, thin_plate_section
+from ..solve.flutter import DEFAULT_OPTIONS
 
 AERO_CHOICES = ("fit", "jones", "exact", "quasi-steady")
+
+#: A command solves one section, so compiling its program costs far more than
+#: running it: the Routh arrays are evaluated in loops (the same arithmetic).
+SINGLE_SOLVE = DEFAULT_OPTIONS._replace(rolled_routh=True)
 
 
 def finite_float(text: str) -> float:

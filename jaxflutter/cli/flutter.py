@@ -8,7 +8,6 @@ import numpy as np
 
 from ..solve.divergence import divergence_speed
 from ..solve.flutter import (
-    DEFAULT_OPTIONS,
     FlutterResult,
     IntervalArrays,
     Kind,
@@ -19,6 +18,7 @@ from ..solve.flutter import (
     intervals_from_arrays,
 )
 from ._common import (
+    SINGLE_SOLVE,
     add_aero_option,
     add_section_options,
     check_output,
@@ -39,10 +39,6 @@ from .design_support import (
 from .tables import DAMPING_CONVENTION, add_table_options, check_table_options, mode_curves
 
 METHODS = ("statespace", "vg", "pk")
-
-#: A command solves one section, so compiling its program costs far more than
-#: running it: the Routh arrays are evaluated in loops (the same arithmetic).
-SINGLE_SOLVE = DEFAULT_OPTIONS._replace(rolled_routh=True)
 
 
 def register(sub) -> None:
@@ -84,16 +80,17 @@ def solve(section, method: str, aero: str, vmax: float):
 
 
 def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
-    """The command's whole computation, one stored program per dof set, method and wake:
-    the onset (``solve``), the divergence speed and the stability transitions (found
-    with the state-space wake ``interval_lags``)."""
+    """The command's whole computation in two stored programs per dof set, method and
+    wake (compiled side by side on a first run): the onset (``solve``) with the
+    divergence speed, and the stability transitions (found with the state-space wake
+    ``interval_lags``)."""
     import jax
 
-    from .programs import stored_call
+    from .programs import stored_calls
 
     leaves, treedef = jax.tree_util.tree_flatten((section, vmax))
 
-    def compute(*leaves):
+    def onset(*leaves):
         section, vmax = jax.tree_util.tree_unflatten(treedef, leaves)
         if method == "statespace":  # the onset solve finds the divergence speed on the way
             result, divergence = flutter_speed_and_divergence(
@@ -101,12 +98,15 @@ def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
             )
         else:
             result, divergence = solve(section, method, aero, vmax), divergence_speed(section)
-        intervals = interval_arrays(section, interval_lags, vmax, rolled_routh=True)
-        return (*result, divergence, *intervals)
+        return (*result, divergence)
 
-    out = stored_call("flutter", compute, leaves, (str(treedef), method, aero))
-    n = len(FlutterResult._fields)
-    return FlutterResult(*out[:n]), out[n], IntervalArrays(*out[n + 1 :])
+    def transitions(*leaves):
+        section, vmax = jax.tree_util.tree_unflatten(treedef, leaves)
+        return tuple(interval_arrays(section, interval_lags, vmax, rolled_routh=True))
+
+    programs = [("flutter", onset), ("intervals", transitions)]
+    out, intervals = stored_calls(programs, leaves, (str(treedef), method, aero))
+    return FlutterResult(*out[:-1]), out[-1], IntervalArrays(*intervals)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -12,6 +12,7 @@ from ..solve.flutter import Kind, Status, flutter_speed
 from ..solve.statespace import eigenvalues
 from ..solve.timedomain import critical_mode, growth_rate, modal_growth_rate, simulate
 from ._common import (
+    SINGLE_SOLVE,
     add_aero_option,
     add_section_options,
     check_output,
@@ -156,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
     for u in speeds or ():
         _check_speed("--speed" if args.speed is not None else "--speeds", section, lags, u)
 
-    result = _flutter_speed(section, lags, vmax)
+    result = _flutter_speed(section, lags, vmax, SINGLE_SOLVE)
     onset = float(result.speed)
     found = math.isfinite(onset) and int(result.kind) != Kind.NONE
     if found:  # the default speeds and the mode tracking start from the onset
