@@ -251,7 +251,7 @@ def test_routh_bracketing_equals_eig_bracketing(lags):
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
 def test_null_vectors_match_scipy_null_space(n):
-    """The adjugate (n <= 3) and inverse-iteration (n > 3) null vectors of a complex matrix
+    """The adjugate (n <= 4) and inverse-iteration (n > 4) null vectors of a complex matrix
     of rank n - 1 span SciPy's null_space of it and of its transpose."""
     import scipy.linalg
 
@@ -270,6 +270,18 @@ def test_null_vectors_match_scipy_null_space(n):
             ours = ours / np.linalg.norm(ours)
             # Parallel complex unit vectors: |<reference, ours>| = 1.
             assert abs(np.vdot(reference, ours)) == pytest.approx(1.0, abs=1e-10)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_cofactors_are_the_adjugate(n):
+    """The written-out cofactors of a regular complex matrix: cofactors^T = det(M) M^-1
+    (NumPy's determinant and inverse)."""
+    from jaxflutter.solve.flutter import _cofactors
+
+    rng = np.random.default_rng(10 + n)
+    matrix = rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))
+    adjugate = np.linalg.det(matrix) * np.linalg.inv(matrix)
+    np.testing.assert_allclose(np.asarray(_cofactors(jnp.asarray(matrix))).T, adjugate, rtol=1e-12)
 
 
 @pytest.mark.slow

@@ -153,8 +153,9 @@ def _program_paths(keys: Sequence[str]) -> dict[str, Path | None]:
     from . import compilation_cache_dir
 
     folder = compilation_cache_dir()
-    stored = folder is not None and jax.default_backend() == "cpu" and _lapack_ready()
-    return {key: Path(folder) / "programs" / f"{key}.bin" if stored else None for key in keys}
+    if folder is None or jax.default_backend() != "cpu" or not _lapack_ready():
+        return dict.fromkeys(keys)
+    return {key: Path(folder) / "programs" / f"{key}.bin" for key in keys}
 
 
 def _read(path: Path | None, leaves: Sequence[np.ndarray]) -> tuple[Callable, tuple] | None:

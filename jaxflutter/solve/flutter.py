@@ -145,8 +145,9 @@ class SolverOptions(NamedTuple):
         confirm: how the ``"polynomial"`` bracketing gets the critical eigenvalue at
             the root: ``"reduced"`` (default: null vectors of the ``n_dof x n_dof``
             flutter matrix at the Routh array's estimate, two rounds, and the
-            Rayleigh quotient of the state matrix; no eig, no LAPACK call for up
-            to three dofs), ``"inverse"`` (inverse iteration on the full state
+            Rayleigh quotient of the state matrix; no eig of the state matrix, and
+            for up to four dofs no LAPACK call beyond the estimate's small companion
+            eig), ``"inverse"`` (inverse iteration on the full state
             matrix, one complex LU) or ``"eig"`` (one eigen-decomposition).
         n_low: geometric speeds ``(vmax / n_grid) 4^-j``, ``j = 1 .. n_low``, below
             the uniform grid (``"polynomial"``), so an onset far below ``vmax``
@@ -471,11 +472,11 @@ def _inverse_iteration_confirm(
 def _null_vectors(matrix: Array) -> tuple[Array, Array]:
     """Right and left null vectors ``(v, u)`` of an ``n x n`` matrix of rank ``n - 1``.
 
-    For ``n <= 3`` they are the largest column and row of the adjugate (cross
-    products of rows and of columns): elementwise arithmetic, exact at a
-    singular matrix, and no LAPACK call (which under ``vmap`` costs more than
-    the rest of the confirmation). Larger ``n``: two steps of inverse
-    iteration with one LU, nudged off exact singularity.
+    For ``n <= 4`` they are the largest column and row of the adjugate (its
+    cofactors, written out): elementwise arithmetic, exact at a singular
+    matrix, and no LAPACK call (which under ``vmap`` costs more than the rest
+    of the confirmation). Larger ``n``: two steps of inverse iteration with one
+    LU, nudged off exact singularity.
     """
     n = matrix.shape[0]
     if n == 1:
@@ -485,19 +486,48 @@ def _null_vectors(matrix: Array) -> tuple[Array, Array]:
     def largest(candidates: Array) -> Array:
         return candidates[jnp.argmax(jnp.sum(jnp.abs(candidates) ** 2, axis=1))]
 
-    if n == 2:
-        (a, b), (c, d) = matrix[0], matrix[1]
-        right = largest(jnp.stack([jnp.stack([-b, a]), jnp.stack([-d, c])]))
-        left = largest(jnp.stack([jnp.stack([-c, a]), jnp.stack([-d, b])]))
-        return right, left
-    if n == 3:
-        pairs = ((1, 2), (2, 0), (0, 1))
-        right = largest(jnp.stack([jnp.cross(matrix[i], matrix[j]) for i, j in pairs]))
-        left = largest(jnp.stack([jnp.cross(matrix[:, i], matrix[:, j]) for i, j in pairs]))
-        return right, left
+    if n <= _MAX_COFACTOR_DOF:
+        cofactors = _cofactors(matrix)
+        # The columns of adj = cofactors^T solve M v = 0, its rows u^T M = 0.
+        return largest(cofactors), largest(cofactors.T)
     scale = jnp.max(jnp.abs(matrix))
     factors = jax.scipy.linalg.lu_factor(matrix + 1e-14 * scale * jnp.eye(n, dtype=matrix.dtype))
     return _two_sided_inverse_iteration(factors, n, matrix.dtype)
+
+
+#: Largest flutter-matrix size whose null vectors come from written-out cofactors.
+_MAX_COFACTOR_DOF = 4
+
+
+def _cofactors(matrix: Array) -> Array:
+    """``C[i, j] = (-1)^(i + j) det(matrix without row i and column j)``, by Laplace
+    expansion written out (for a handful of rows: every product an elementwise op)."""
+    n = matrix.shape[0]
+    memo: dict[tuple[tuple[int, ...], tuple[int, ...]], Array] = {}
+
+    def det(rows: tuple[int, ...], cols: tuple[int, ...]) -> Array:
+        if len(rows) == 1:
+            return matrix[rows[0], cols[0]]
+        if (rows, cols) not in memo:
+            terms = [
+                matrix[rows[0], c] * det(rows[1:], cols[:k] + cols[k + 1 :])
+                for k, c in enumerate(cols)
+            ]
+            total = terms[0]
+            for k, term in enumerate(terms[1:], start=1):
+                total = total - term if k % 2 else total + term
+            memo[rows, cols] = total
+        return memo[rows, cols]
+
+    def without(i: int) -> tuple[int, ...]:
+        return tuple(k for k in range(n) if k != i)
+
+    return jnp.stack(
+        [
+            jnp.stack([det(without(i), without(j)) * (-1) ** (i + j) for j in range(n)])
+            for i in range(n)
+        ]
+    )
 
 
 def _two_sided_inverse_iteration(factors, n: int, dtype) -> tuple[Array, Array]:
