@@ -99,7 +99,7 @@ def flutter_from_design(
     if method == "statespace":
         result = design_flutter(design, lags_from_name(aero), float(vmax_ms)).result
     else:
-        result = solve(section, method, aero, float(vmax_ms) / scale)
+        result = solve(section, method, aero, float(vmax_ms) / scale)[0]
     kind = Kind(int(result.kind)).name.lower()
     status = Status(int(result.status)).name.lower()
     speed = _value(result.speed)

@@ -12,7 +12,6 @@ from ..solve.flutter import (
     IntervalArrays,
     Kind,
     Status,
-    flutter_speed,
     flutter_speed_and_divergence,
     interval_arrays,
     intervals_from_arrays,
@@ -70,13 +69,16 @@ def register(sub) -> None:
 
 
 def solve(section, method: str, aero: str, vmax: float):
-    """The flutter result of ``method`` with wake ``aero`` (the API call the command makes)."""
+    """The flutter result of ``method`` with wake ``aero`` and the divergence speed (the
+    API calls the command makes; the state-space onset solve finds the divergence speed
+    on the way)."""
     if method == "statespace":
-        return flutter_speed(section, lags_from_name(aero), vmax, SINGLE_SOLVE)
+        return flutter_speed_and_divergence(section, lags_from_name(aero), vmax, SINGLE_SOLVE)
     from ..solve import pk, vg
 
     wake = "exact" if aero == "exact" else lags_from_name(aero)
-    return (vg.vg_flutter if method == "vg" else pk.pk_flutter)(section, wake, vmax)
+    flutter = (vg.vg_flutter if method == "vg" else pk.pk_flutter)(section, wake, vmax)
+    return flutter, divergence_speed(section)
 
 
 def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
@@ -92,12 +94,7 @@ def report_arrays(section, method: str, aero: str, vmax: float, interval_lags):
 
     def onset(*leaves):
         section, vmax = jax.tree_util.tree_unflatten(treedef, leaves)
-        if method == "statespace":  # the onset solve finds the divergence speed on the way
-            result, divergence = flutter_speed_and_divergence(
-                section, lags_from_name(aero), vmax, SINGLE_SOLVE
-            )
-        else:
-            result, divergence = solve(section, method, aero, vmax), divergence_speed(section)
+        result, divergence = solve(section, method, aero, vmax)
         return (*result, divergence)
 
     def transitions(*leaves):
