@@ -18,6 +18,7 @@ import pytest
 import jaxflutter as jf
 from jaxflutter.solve.characteristic import (
     _characteristic_polynomial_dense,
+    _determinant_and_cofactors,
     characteristic_polynomial,
     coefficients_at,
 )
@@ -93,6 +94,53 @@ def test_dense_polynomial_equals_closed_form_for_three_dofs():
         closed = characteristic_polynomial(coefficients, 3, lags.poles)
         dense = _characteristic_polynomial_dense(*coefficients, 3, jnp.asarray(lags.poles))
         np.testing.assert_allclose(dense, closed, rtol=0, atol=1e-14 * np.max(np.abs(closed)))
+
+
+def test_all_minor_determinant_and_cofactors_match_numpy():
+    """det(M) and its cofactors det(M) M^-T (NumPy) for a matrix of bivariate polynomials
+    evaluated at a point, 4 to 6 dofs."""
+    rng = np.random.default_rng(3)
+    powers = [(0, 0), (0, 2), (1, 1), (1, 2), (2, 2)]
+    sigma, speed = 0.7, 1.3
+    for n in (4, 5, 6):
+        entries = {p: jnp.asarray(rng.normal(size=(n, n))) for p in powers}
+        det, cofactors = _determinant_and_cofactors(entries, n)
+        matrix = sum(np.asarray(v) * sigma**i * speed**j for (i, j), v in entries.items())
+        ours_det = sum(float(v) * sigma**i * speed**j for (i, j), v in det.items())
+        ours_cof = sum(np.asarray(v) * sigma**i * speed**j for (i, j), v in cofactors.items())
+        expected = np.linalg.det(matrix)
+        np.testing.assert_allclose(ours_det, expected, rtol=1e-12)
+        np.testing.assert_allclose(
+            ours_cof, expected * np.linalg.inv(matrix).T, rtol=0, atol=1e-12 * abs(expected)
+        )
+
+
+@pytest.mark.parametrize("n", [4, 6])
+def test_all_minor_polynomial_equals_dense_expansion(n):
+    """Consistency: the all-minors expansion (4-8 dofs) and the dense Laplace expansion
+    (beyond 8 dofs) of the characteristic polynomial agree."""
+    system = random_system(n, seed=n)
+    coefficients = state_matrix_coefficients(system, jf.FIT8)
+    minors = characteristic_polynomial(coefficients, n, jf.FIT8.poles)
+    dense = _characteristic_polynomial_dense(*coefficients, n, jnp.asarray(jf.FIT8.poles))
+    np.testing.assert_allclose(minors, dense, rtol=0, atol=1e-13 * np.max(np.abs(dense)))
+
+
+@pytest.mark.slow
+def test_dense_polynomial_is_numpy_characteristic_polynomial_for_nine_dofs():
+    """Beyond 8 dofs (the dense expansion): chi(., U) is np.poly of NumPy's eigvals(A(U)) / U,
+    with test_characteristic's tolerances (roots of a degree-26 polynomial are too
+    ill-conditioned to compare at 1e-12)."""
+    n = 9
+    system = random_system(n, seed=n)
+    coefficients = state_matrix_coefficients(system, jf.FIT8)
+    chi = characteristic_polynomial(coefficients, n, jf.FIT8.poles)
+    for speed in (0.3, 1.7):
+        expected = np.poly(np.linalg.eigvals(np.asarray(coefficients.at(speed))) / speed)
+        ours = np.array([float(c) for c in coefficients_at(chi, speed)])[::-1]
+        np.testing.assert_allclose(
+            ours / ours[0], expected, rtol=1e-9, atol=1e-11 * np.max(np.abs(expected))
+        )
 
 
 @pytest.mark.parametrize("n", [4, pytest.param(5, marks=pytest.mark.slow)])

@@ -80,7 +80,9 @@ def characteristic_polynomial(
     structure and a rank-one circulatory term, which the matrix determinant lemma
     turns into ``det P - w^T adj(P) r``. The determinant and adjugate are
     expanded symbolically for ``n_dof <= 3`` (everything fuses into elementwise
-    code) and by memoised Laplace expansion of dense polynomial arrays beyond.
+    code), by all minors of a size at once up to 8 dofs
+    (:func:`_determinant_and_cofactors`) and by memoised Laplace expansion of dense
+    polynomial arrays beyond.
 
     Args:
         coefficients: ``A(U) = A0 + U A1 + U^2 A2`` of one section.
@@ -126,15 +128,11 @@ def characteristic_polynomial(
             _poly_mul(p[0][2], cof[0][2]),
         )
         adj = [[cof[k][i] for k in range(3)] for i in range(3)]
-    else:
+    elif n > _MAX_MINOR_DOF:
         return _characteristic_polynomial_dense(a0, a1, a2, n, jnp.asarray(poles, a0.dtype))
-    side = 2 * n + 1
-    poles = jnp.asarray(poles, dtype=a0.dtype)
-    # chi = ell(sigma) det P - U^2 (sigma d + e)^T adj(P) sum_j vx_j ell_j(sigma),
-    # ell = prod (sigma + b_j), ell_j = ell / (sigma + b_j), vx_j the lag columns of A2.
-    chi = _toeplitz(_lag_product(poles, range(n_lag)), side) @ _poly_dense(det, (side, side), zero)
-    if n_lag:
-        inner = 2 * n - 1
+    side, inner = 2 * n + 1, 2 * n - 1
+    if n <= 3:
+        det_dense = _poly_dense(det, (side, side), zero)
         adj_dense = jnp.stack(
             [
                 jnp.stack([_poly_dense(adj[i][k], (inner, inner), zero) for k in range(n)], -1)
@@ -142,6 +140,29 @@ def characteristic_polynomial(
             ],
             -2,
         )  # (sigma, U, i, k)
+    else:
+        by_power = {
+            (0, 0): -a0[v, :n],
+            (0, 2): -a2[v, :n],
+            (1, 1): -a0[v, v],
+            (1, 2): -a1[v, v],
+            (2, 2): jnp.eye(n, dtype=a0.dtype),
+        }
+        det_by_power, cofactors = _determinant_and_cofactors(by_power, n)
+        det_dense = _poly_dense(det_by_power, (side, side), zero)
+        adj_dense = jnp.stack(
+            [
+                jnp.stack(
+                    [cofactors.get((i, j), jnp.zeros((n, n), a0.dtype)).T for j in range(inner)]
+                )
+                for i in range(inner)
+            ]
+        )  # (sigma, U, i, k), adj = cofactors^T
+    poles = jnp.asarray(poles, dtype=a0.dtype)
+    # chi = ell(sigma) det P - U^2 (sigma d + e)^T adj(P) sum_j vx_j ell_j(sigma),
+    # ell = prod (sigma + b_j), ell_j = ell / (sigma + b_j), vx_j the lag columns of A2.
+    chi = _toeplitz(_lag_product(poles, range(n_lag)), side) @ det_dense
+    if n_lag:
         d, e = a0[2 * n, v], a1[2 * n, :n]
         pad = jnp.zeros((1, inner, n), a0.dtype)
         w_adj = jnp.concatenate([jnp.einsum("i,suik->suk", e, adj_dense), pad]) + jnp.concatenate(
@@ -159,6 +180,76 @@ def characteristic_polynomial(
         q = jnp.einsum("suc,sct->tu", outer, diagonal)
         chi = chi - jnp.pad(q, ((0, m + 1 - q.shape[0]), (2, side - 2 - q.shape[1])))
     return chi
+
+
+# Up to this many dofs the determinant and cofactors of P come from
+# _determinant_and_cofactors: per section under vmap 7 against 47 us at 4 dofs and
+# 0.9 against 2.0 ms at 8, in less memory; beyond, its C(n, n/2)^2 minors outgrow it.
+_MAX_MINOR_DOF = 8
+
+
+def _determinant_and_cofactors(
+    entries: dict[tuple[int, int], Array], n: int
+) -> tuple[dict[tuple[int, int], Array], dict[tuple[int, int], Array]]:
+    """Determinant and cofactor matrix of an ``n x n`` matrix of bivariate polynomials.
+
+    ``entries[(i, j)]`` is the ``(n, n)`` matrix of the ``sigma^i U^j`` coefficients.
+    Every minor of a size is expanded along its first row at once, its sub-minors and
+    entries gathered by static index: the work is elementwise over minors (and over a
+    ``vmap`` batch), and the traced program grows with the number of polynomial terms
+    rather than the number of minors. Returns ``{(i, j): scalar}`` for ``det`` and
+    ``{(i, j): (n, n)}`` for the cofactors ``C[r, c] = (-1)^(r+c) M[r, c]``.
+    """
+    full = tuple(range(n))
+    # The minors each size needs, top-down: (rows, columns) -> position in its level.
+    needed: list[dict[tuple[tuple[int, ...], tuple[int, ...]], int]] = [{} for _ in range(n + 1)]
+    needed[n][(full, full)] = 0
+    for r in range(n):
+        for c in range(n):
+            rows, cols = full[:r] + full[r + 1 :], full[:c] + full[c + 1 :]
+            needed[n - 1].setdefault((rows, cols), len(needed[n - 1]))
+    for size in range(n, 1, -1):
+        for rows, cols in needed[size]:
+            for t in range(size):
+                sub_minor = (rows[1:], cols[:t] + cols[t + 1 :])
+                needed[size - 1].setdefault(sub_minor, len(needed[size - 1]))
+    flat = {power: value.reshape(-1) for power, value in entries.items()}
+    cofactors: dict[tuple[int, int], Array] = {}
+    level = {
+        power: value[np.array([rows[0] * n + cols[0] for rows, cols in needed[1]])]
+        for power, value in flat.items()
+    }
+    for size in range(2, n + 1):
+        minors = list(needed[size])
+        entry_index = np.array([[rows[0] * n + c for c in cols] for rows, cols in minors])
+        sub_index = np.array(
+            [
+                [needed[size - 1][(rows[1:], cols[:t] + cols[t + 1 :])] for t in range(size)]
+                for rows, cols in minors
+            ]
+        )
+        sign = np.where(np.arange(size) % 2 == 0, 1.0, -1.0)
+        subs = {power: sub[sub_index] for power, sub in level.items()}
+        terms: dict[tuple[int, int], Array] = {}
+        for (i, j), entry in flat.items():
+            gathered = entry[entry_index] * sign
+            for (k, l), sub in subs.items():
+                product = gathered * sub
+                key = (i + k, j + l)
+                terms[key] = terms[key] + product if key in terms else product
+        level = {power: term.sum(-1) for power, term in terms.items()}
+        if size == n - 1:
+            order = np.array(
+                [
+                    needed[n - 1][(full[:r] + full[r + 1 :], full[:c] + full[c + 1 :])]
+                    for r in range(n)
+                    for c in range(n)
+                ]
+            )
+            checker = np.where(np.add.outer(full, full) % 2 == 0, 1.0, -1.0)
+            cofactors = {p: value[order].reshape(n, n) * checker for p, value in level.items()}
+    det = {power: value[0] for power, value in level.items()}
+    return det, cofactors
 
 
 def _poly_product(a: Array, b: Array) -> Array:
