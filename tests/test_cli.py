@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import jaxflutter as jf
 from jaxflutter.cli import main
 from jaxflutter.cli._common import SECTION_OPTIONS, name_option, print_json, to_json
 
@@ -477,6 +478,32 @@ def test_console_script_exit_status_without_traceback():
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
 
 
+def _console(args: list[str], env: dict) -> subprocess.CompletedProcess:
+    """``python -m jaxflutter ARGS`` in a subprocess with environment ``env``."""
+    return subprocess.run(
+        [sys.executable, "-m", "jaxflutter", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+
+
+def test_console_script_output_is_whole_after_its_quick_exit(tmp_path):
+    """The entry point ends the process without the interpreter's teardown (os._exit):
+    its output is flushed whole (stdout a pipe) and the exit status is the command's;
+    the answer is the API's (consistency: stored program, rolled Routh, no derivative)."""
+    import os
+
+    env = dict(os.environ, JAXFLUTTER_CACHE_DIR=str(tmp_path / "cache"))
+    proc = _console(["flutter", "--kappa", "0.2", "--wz", "1", "--wd", "0.1", "--json"], env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = json.loads(proc.stdout)
+    expected = jf.flutter_speed(jf.thin_plate_section(0.0, 0.2, 1.0, 0.1), jf.FIT8)
+    assert out["status"] == "converged"
+    assert out["speed"] == pytest.approx(float(expected.speed), rel=1e-12)
+
+
 def test_version(capsys):
     """--version prints the installed distribution's version (importlib.metadata) and exits 0."""
     from importlib.metadata import version
@@ -498,13 +525,7 @@ def test_compilation_cache_follows_the_environment(tmp_path, setting):
     value = str(folder) if setting == "folder" else "off"
     env = dict(os.environ, JAXFLUTTER_CACHE_DIR=value, XDG_CACHE_HOME=str(tmp_path / "xdg"))
     args = ["eig", "--kappa", "0.2", "--wz", "1", "--wd", "0.1", "--speed", "0.3", "--json"]
-    proc = subprocess.run(
-        [sys.executable, "-m", "jaxflutter", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
+    proc = _console(args, env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     written = sorted(p.name for p in folder.glob("*")) if folder.exists() else []
     if setting == "folder":
@@ -618,18 +639,10 @@ def test_flutter_command_stores_its_program_once(tmp_path):
     of programs. Subprocesses: the store is per cache folder."""
     import os
 
-    import jaxflutter as jf
-
     env = dict(os.environ, JAXFLUTTER_CACHE_DIR=str(tmp_path / "cache"))
 
     def run(*args):
-        proc = subprocess.run(
-            [sys.executable, "-m", "jaxflutter", "flutter", *args, "--json"],
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=300,
-        )
+        proc = _console(["flutter", *args, "--json"], env)
         assert proc.returncode == 0, proc.stderr[-2000:]
         return json.loads(proc.stdout)
 

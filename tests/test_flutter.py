@@ -191,6 +191,22 @@ def test_forward_reverse_and_vmap_grad_agree():
             )
 
 
+def test_solve_without_derivative_matches_and_refuses_gradients():
+    """Consistency: differentiable=False (no implicit-derivative rule traced) gives the
+    default solve's answer; differentiating it raises instead of returning zeros."""
+    options = jf.SolverOptions(differentiable=False, rolled_routh=True)
+    for wd in (0.1, 0.8, 1.5):
+        section = jf.thin_plate_section(0.0, 0.2, 1.0, wd)
+        default = flutter_speed(section, FIT8)
+        plain = flutter_speed(section, FIT8, options=options)
+        assert int(plain.status) == int(default.status)
+        assert int(plain.kind) == int(default.kind)
+        assert float(plain.speed) == pytest.approx(float(default.speed), rel=1e-12)
+        assert float(plain.frequency) == pytest.approx(float(default.frequency), rel=1e-10)
+    with pytest.raises(ValueError, match="differentiable=False"):
+        jax.grad(lambda s: flutter_speed(s, FIT8, options=options).speed)(section)
+
+
 def _random_sections(seed: int, n: int, dofs=("plunge", "pitch", "camber")):
     """A batch of ``n`` random thin-plate sections (a, kappa, wz, wd uniform; g_s = 0.005)."""
     rng = np.random.default_rng(seed)

@@ -139,5 +139,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
 
+def console_main() -> None:
+    """The ``jaxflutter`` program: :func:`main`, then the process ends at once.
+
+    Once the command has run and its output is flushed, nothing is left to do
+    but the interpreter's teardown, where JAX's finalisers take about 0.3 s (a
+    tenth of a first run, a sixth of a repeated one); ``os._exit`` skips it. A
+    command that starts ``jax.distributed`` shuts it down itself, and every file
+    a command writes is complete before it returns. Calling :func:`main` (tests,
+    other programs) exits nothing.
+    """
+    code = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):  # output piped into head, or closed
+        pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()

@@ -20,8 +20,9 @@ from ..solve.flutter import DEFAULT_OPTIONS
 AERO_CHOICES = ("fit", "jones", "exact", "quasi-steady")
 
 #: A command solves one section, so compiling its program costs far more than
-#: running it: the Routh arrays are evaluated in loops (the same arithmetic).
-SINGLE_SOLVE = DEFAULT_OPTIONS._replace(rolled_routh=True)
+#: running it: the Routh arrays are evaluated in loops (the same arithmetic), and
+#: the implicit derivative, which no command takes, is not traced.
+SINGLE_SOLVE = DEFAULT_OPTIONS._replace(rolled_routh=True, differentiable=False)
 
 
 def finite_float(text: str) -> float:

@@ -18,10 +18,11 @@ this user's own cache folder is read. With the cache switched off
 
 Executables are stored on CPU only; elsewhere JAX's persistent compilation
 cache (also on) keeps the compiled code. On CPU they are compiled with XLA's
-classic loop emitters (:data:`CPU_COMPILER_OPTIONS`), which compile these
-millisecond programs in about half the time; XLA must be told so again when it
-loads one. A stored program is run once on loading, so one that loads but
-cannot run is compiled again rather than failing the command.
+classic loop emitters and without LLVM's optimisations
+(:data:`CPU_COMPILER_OPTIONS`), which compile these millisecond programs in a
+third of the time; XLA must be told so again when it loads one. A stored
+program is run once on loading, so one that loads but cannot run is compiled
+again rather than failing the command.
 """
 
 from __future__ import annotations
@@ -142,9 +143,12 @@ _LOADED: collections.OrderedDict[str, Callable] = collections.OrderedDict()
 _MAX_LOADED = 8
 
 
-#: XLA options of the stored programs on CPU: XLA's classic loop emitters instead of
-#: its newer fusion emitters compile these millisecond programs in about half the time.
-CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+#: XLA options of the stored programs on CPU. XLA's classic loop emitters instead of
+#: its newer fusion emitters halve the compile time of these millisecond programs, and
+#: no LLVM optimisation cuts what is left by a third (``flutter``'s two programs, 2-core:
+#: 4.2 -> 2.1 s together), for runs of 0.9 instead of 0.5 ms and 2.1 instead of 1.3 ms.
+#: Programs with long loops would want LLVM's optimisations back.
+CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
 
 
 def _program_paths(keys: Sequence[str]) -> dict[str, Path | None]:

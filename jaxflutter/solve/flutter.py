@@ -159,6 +159,9 @@ class SolverOptions(NamedTuple):
         rolled_routh: evaluate the Routh arrays in loops (``"polynomial"``): the same
             arithmetic, compiled in about half the time and run a few times slower on
             batches; for single solves, where compiling dominates (the command line).
+        differentiable: give the onset its implicit derivative (``jax.lax.custom_root``).
+            ``False`` skips tracing the derivative's rule (a fifth of a single solve's
+            trace and lowering, for the command line); differentiating it then raises.
     """
 
     n_grid: int = 40
@@ -174,6 +177,7 @@ class SolverOptions(NamedTuple):
     n_dips: int = 2
     n_dip_steps: int = 20
     rolled_routh: bool = False
+    differentiable: bool = True
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -261,6 +265,14 @@ def describe_onset(result: FlutterResult, separator: str | None) -> str:
     if separator is None:
         return "FlutterResult(" + "; ".join(parts) + ")"
     return separator.join(parts)
+
+
+# The pieces the onset solve and interval_arrays share, jitted so that a process tracing
+# both (the command line's two programs) traces each once: JAX keeps a jitted
+# function's trace per argument signature; XLA inlines the calls.
+_state_matrix_coefficients = jax.jit(state_matrix_coefficients)
+_characteristic_polynomial = jax.jit(characteristic_polynomial, static_argnums=1)
+_system_divergence_speeds = jax.jit(system_divergence_speeds)
 
 
 def speed_grid(vmax: ArrayLike, n_grid: int, n_low: int = 0) -> Float[Array, " n"]:
@@ -824,7 +836,7 @@ def _polynomial_bracket_and_refine(
     tol, rolled = options.growth_tolerance, options.rolled_routh
     n_lag = poles.shape[0]
     vmax = jnp.asarray(vmax, dtype=float)
-    chi = characteristic_polynomial(coefficients, n_dof, poles)
+    chi = _characteristic_polynomial(coefficients, n_dof, poles)
     grid = screening_grid(vmax, static_divergence, options)
     grid_lo, grid_hi, found, first, certified = _lowest_bracket(chi, grid, tol, n_lag, options)
     low = [grid_hi / 64.0, grid_hi / 4096.0]
@@ -893,6 +905,20 @@ def _held_eigenvalue_jvp(primals, tangents):
     return value, left @ (tangents[0].astype(right.dtype) @ right)
 
 
+@jax.custom_jvp
+def _underivable(inputs):
+    """``inputs`` unchanged; differentiating through it raises (``differentiable=False``)."""
+    return inputs
+
+
+@_underivable.defjvp
+def _underivable_jvp(primals, tangents):
+    raise ValueError(
+        "options: this onset solve has differentiable=False; use SolverOptions with "
+        "differentiable=True (the default) to differentiate it"
+    )
+
+
 def _scalar_tangent_solve(g, y):
     slope = g(1.0)
     return y / jnp.where(slope == 0.0, 1.0, slope)
@@ -953,13 +979,15 @@ def _onset(
         raise ValueError(f"confirm must be 'reduced', 'inverse' or 'eig', got {options.confirm!r}")
     if options.n_dips < 1:
         raise ValueError(f"n_dips must be >= 1, got {options.n_dips}")
+    if not options.differentiable:
+        model, lags, vmax = _underivable((model, lags, vmax))
     vmax_given = vmax = jnp.asarray(vmax, dtype=float)
     system = as_system(model)
     valid = model.valid_mask() & (vmax > 0.0) & (vmax <= MAX_VMAX)
     # An invalid lane's result is masked below; a finite stand-in vmax keeps its
     # grid finite (lanes of a vmap never mix, so it cannot poison the others).
     vmax = jnp.where(valid, vmax, 1.0)
-    coefficients = state_matrix_coefficients(system, lags)
+    coefficients = _state_matrix_coefficients(system, lags)
 
     def g(speed):
         return jnp.real(dominant_eigenvalue(coefficients.at(speed))) - options.growth_tolerance
@@ -967,7 +995,7 @@ def _onset(
     held_coefficients = jax.lax.stop_gradient(coefficients)
     # Sequenced after the coefficients (their mass-matrix inverse is a LAPACK call too).
     static_divergence = jax.lax.stop_gradient(
-        system_divergence_speeds(_serialised(system, held_coefficients))
+        _system_divergence_speeds(_serialised(system, held_coefficients))
     )
     held_coefficients = _serialised(held_coefficients, static_divergence)
     frequency_scale = jax.lax.stop_gradient(system.frequency_scale)
@@ -994,7 +1022,10 @@ def _onset(
             )
             return root, (flags, held)
 
-    root, aux = jax.lax.custom_root(g, vmax, solve, _scalar_tangent_solve, has_aux=True)
+    if options.differentiable:
+        root, aux = jax.lax.custom_root(g, vmax, solve, _scalar_tangent_solve, has_aux=True)
+    else:
+        root, aux = solve(None, None)
     flags, held = jax.lax.stop_gradient(aux)
     found, converged, from_rest, finite, certified = flags > 0.5
     # NaN or inf in the input reads NON_FINITE (as under jit before any check);
@@ -1095,7 +1126,10 @@ def flutter_speed_and_divergence(
         value, d_lambda, left, right = (
             held[2 * k] + 1j * held[2 * k + 1] for k in range(len(held) // 2)
         )
-        lam = _held_eigenvalue(coefficients.at(safe_speed), value, left, right)
+        if options.differentiable:
+            lam = _held_eigenvalue(coefficients.at(safe_speed), value, left, right)
+        else:
+            lam = value
         mode = normalise_mode(model, right[: model.n_dof])
         slope = jnp.real(d_lambda)
     frequency = jnp.abs(jnp.imag(lam))
@@ -1195,8 +1229,8 @@ class IntervalArrays(NamedTuple):
         end: the transition speed, bisected to round-off (where ``change``).
         change: whether stability changes there.
         onset: whether it changes from stable to unstable (a recovery otherwise).
-        frequency: ``|Im lambda|`` of the critical eigenvalue at each onset.
-        dominant: index of the dof of largest modulus in the critical mode.
+        frequency: ``|Im lambda|`` of the critical eigenvalue at each onset (0 elsewhere).
+        dominant: index of the dof of largest modulus in the critical mode (onsets).
         frequency_scale: the system's :attr:`~jaxflutter.system.AeroelasticSystem.frequency_scale`.
     """
 
@@ -1229,16 +1263,22 @@ def interval_arrays(
     """
     tol = float(growth_tolerance)
     system = as_system(model)
-    coefficients = state_matrix_coefficients(system, lags)
+    coefficients = _state_matrix_coefficients(system, lags)
     options = DEFAULT_OPTIONS._replace(n_grid=n_grid)
-    grid = screening_grid(vmax, system_divergence_speeds(system), options)
+    grid = screening_grid(vmax, _system_divergence_speeds(system), options)
     if certifiable(system):
         poles = jnp.asarray(lags.poles) / system.wake_scale[0]
-        chi = characteristic_polynomial(coefficients, system.n_dof, poles)
+        chi = _characteristic_polynomial(coefficients, system.n_dof, poles)
         n_lag = poles.shape[0]
         stable, margin, slope = hurwitz_screen(chi, grid, tol, n_lag, True, rolled_routh)
-        hits = _search_dips(chi, grid[:-1], grid[1:], tol, n_lag, 40, rolled_routh)
-        hits = jnp.where(_dips(grid, stable, margin, slope), hits, jnp.inf)
+
+        def search(cell):
+            lo, hi, dip = cell
+            hit = functools.partial(_search_dips, chi, lo, hi, tol, n_lag, 40, rolled_routh)
+            return jax.lax.cond(dip, hit, lambda: jnp.asarray(jnp.inf))
+
+        # Cell by cell, and only the cells that dip (few): the search is most of the work.
+        hits = jax.lax.map(search, (grid[:-1], grid[1:], _dips(grid, stable, margin, slope)))
 
         def bisect(lo, hi, lo_stable):
             return _routh_bisect(chi, lo, hi, lo_stable, tol, rolled_routh)
@@ -1248,7 +1288,7 @@ def interval_arrays(
         hits = jnp.full(grid.shape[0] - 1, jnp.inf)
 
         def bisect(lo, hi, lo_stable):
-            return _eig_bisect(coefficients, lo, hi, lo_stable, tol)
+            return _eig_bisect(coefficients, lo[None], hi[None], lo_stable[None], tol)[0]
 
     # Samples in speed order with their stability; U = 0 counts as stable (the
     # structure alone is stable or neutral), so an onset below the grid is found.
@@ -1259,18 +1299,33 @@ def interval_arrays(
     speeds, states = speeds[order], states[order]
     change = (states[:-1] != states[1:]) & jnp.isfinite(speeds[1:])
     hi = jnp.where(change, speeds[1:], speeds[:-1])
-    ends = bisect(speeds[:-1], hi, states[:-1])
+
+    def transition(slot):
+        lo, hi, lo_stable, changes = slot
+        return jax.lax.cond(
+            changes, functools.partial(bisect, lo, hi, lo_stable), lambda: 0.5 * (lo + hi)
+        )
+
+    # Slot by slot, bisecting only where stability changes (a few of the many slots).
+    ends = jax.lax.map(transition, (speeds[:-1], hi, states[:-1], change))
     onset = change & states[:-1]
     at = jnp.where(onset, ends, jnp.asarray(vmax, float))
-    lam, modes = jax.vmap(lambda u: critical_eigenvalue(system, u, lags))(at)
-    return IntervalArrays(
-        ends,
-        change,
-        onset,
-        jnp.abs(jnp.imag(lam)),
-        jnp.argmax(jnp.abs(modes), axis=-1),
-        system.frequency_scale,
-    )
+    held = jax.lax.stop_gradient(coefficients)
+
+    def critical(speed_and_onset):
+        # One eig per onset only: the slots are many (every grid cell), onsets few.
+        def eigen(speed):
+            values, vectors = jnp.linalg.eig(held.at(speed))
+            i = dominant_index(values)
+            return jnp.abs(jnp.imag(values[i])), jnp.argmax(jnp.abs(vectors[: system.n_dof, i]))
+
+        def none(speed):
+            return jnp.zeros(()), jnp.zeros((), int)
+
+        return jax.lax.cond(speed_and_onset[1], eigen, none, speed_and_onset[0])
+
+    frequency, dominant = jax.lax.map(critical, (at, onset))
+    return IntervalArrays(ends, change, onset, frequency, dominant, system.frequency_scale)
 
 
 def _eig_stable(coefficients: StateMatrixCoefficients, speed: Array, tol: float) -> Array:
