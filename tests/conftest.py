@@ -9,6 +9,16 @@ import math
 import os
 from typing import NamedTuple
 
+# Compile the tests as the command line compiles its stored programs (XLA's classic CPU
+# emitters, no LLVM optimisation; jaxflutter.cli.programs.CPU_COMPILER_OPTIONS): most of
+# the default tier's time on an empty cache is compiling, and these options compile in
+# about two thirds of the time. XLA reads XLA_FLAGS when JAX first starts its CPU backend,
+# so this must come before anything computes. JAXFLUTTER_TEST_XLA=default keeps XLA's own
+# options; test_compile_options runs a sample of the suite that way (slow tier).
+TEST_XLA_FLAGS = "--xla_cpu_use_fusion_emitters=false --xla_backend_optimization_level=0"
+if os.environ.get("JAXFLUTTER_TEST_XLA", "").strip().lower() != "default":
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {TEST_XLA_FLAGS}".strip()
+
 import jax
 import numpy as np
 import pytest
@@ -65,6 +75,30 @@ def camber_alone_reference(kappa: float, r_delta2: float = 4.0 / 45.0):
     return k_f, c_coef, (k_f**2 + c_coef * kappa) ** -0.5
 
 
+#: Resident memory (MiB) of a test process above which the end of a test drops every
+#: compiled program, as the end of a module does (``JAXFLUTTER_TEST_MEMORY_CAP_MIB``).
+#: A test that runs the library op by op leaves a few hundred MiB of small executables;
+#: the cap keeps two test processes within 2 GB together. Below it, the module's later
+#: tests reuse what its earlier ones compiled.
+MEMORY_CAP_MIB = float(os.environ.get("JAXFLUTTER_TEST_MEMORY_CAP_MIB", "800"))
+
+
+def _resident_mib() -> float:
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except OSError:  # not Linux: no cap
+        return 0.0
+
+
+@pytest.fixture(autouse=True)
+def _cap_compiled_memory():
+    """Drop the compiled programs after a test that leaves the process above the cap."""
+    yield
+    if _resident_mib() > MEMORY_CAP_MIB:
+        _release()
+
+
 @pytest.fixture(autouse=True, scope="module")
 def _release_compiled_programs():
     """Drop every compiled program at the end of each test module.
@@ -76,6 +110,10 @@ def _release_compiled_programs():
     run). A module reuses its own compiled functions; later modules do not.
     """
     yield
+    _release()
+
+
+def _release() -> None:
     jax.clear_caches()
     programs._LOADED.clear()  # the command line's executables (not in JAX's caches)
     gc.collect()

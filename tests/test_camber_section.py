@@ -64,9 +64,19 @@ def test_plate_inertia_is_orthogonal_with_the_closed_form_radii():
     np.testing.assert_allclose(off, 0.0, atol=1e-15)
 
 
-@pytest.mark.parametrize("dofs", ["plunge,pitch,camber", "pitch,camber", "plunge,camber", "camber"])
-@pytest.mark.parametrize("a", [-0.4, 0.1])
-def test_one_legendre_mode_is_the_papers_section(dofs, a):
+#: The default tier's cases of the next test (the slow tier runs all eight).
+_FAST_LEGENDRE = {(-0.4, "plunge,pitch,camber"), (0.1, "camber")}
+
+
+@pytest.mark.parametrize(
+    ("a", "dofs"),
+    [
+        pytest.param(a, dofs, marks=() if (a, dofs) in _FAST_LEGENDRE else pytest.mark.slow)
+        for a in (-0.4, 0.1)
+        for dofs in ("plunge,pitch,camber", "pitch,camber", "plunge,camber", "camber")
+    ],
+)
+def test_one_legendre_mode_is_the_papers_section(a, dofs):
     """Consistency: with psi_2 alone every matrix equals the 3-dof Section's."""
     kwargs = dict(dofs=dofs, structural_damping=0.01)
     reference = jf.thin_plate_section(a, 0.3, 0.7, 1.3, **kwargs).to_system()
@@ -202,7 +212,7 @@ def test_bad_input_is_refused_naming_the_parameter(kwargs, words):
         camber_section(**args)
 
 
-@pytest.mark.parametrize("kappa", [0.05, 0.2])
+@pytest.mark.parametrize("kappa", [pytest.param(0.05, marks=pytest.mark.slow), 0.2])
 def test_camber_alone_with_psi2_is_eq16_17(kappa):
     """psi_2 alone (plunge, pitch and psi_3 left out): the paper's closed form, Eq. (16)-(17)."""
     k_f, _, v_f = camber_alone_reference(kappa)

@@ -51,8 +51,24 @@ def test_roots_are_the_eigenvalues_over_speed(dofs, wake):
             )
 
 
-@pytest.mark.parametrize("rolled", [False, True], ids=["unrolled", "rolled"])
-@pytest.mark.parametrize("dofs, wake", list(itertools.product(DOF_SETS, WAKES)))
+def _routh_cases():
+    """Every dof set, wake and array form; the default tier takes one case per dof set, the
+    wakes and forms in turn (so each wake and both forms run), the slow tier the rest."""
+    cases = list(itertools.product(DOF_SETS, WAKES, [False, True]))
+    fast = {(d, w, r) for i, (d, w, r) in enumerate(
+        (dofs, list(WAKES)[i % 3], bool(i % 2)) for i, dofs in enumerate(DOF_SETS)
+    )}  # fmt: skip
+    return [
+        pytest.param(
+            d, w, r,
+            id=f"{d}-{w}-{'rolled' if r else 'unrolled'}",
+            marks=() if (d, w, r) in fast else pytest.mark.slow,
+        )
+        for d, w, r in cases
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("dofs, wake, rolled", _routh_cases())
 def test_routh_test_agrees_with_eigenvalues(dofs, wake, rolled):
     """Routh-Hurwitz says stable exactly where NumPy's max Re(eig) < tol (away from |g| < 1e-9),
     with the array written out and rolled into a loop."""
@@ -138,6 +154,7 @@ def test_hurwitz_margin_slope_matches_numpy_pair_sums(rolled):
     np.testing.assert_allclose(np.asarray(slope), numpy_slope, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_rolled_and_unrolled_routh_arrays_agree():
     """Consistency check (two code paths, not validation): the Routh array rolled into a
     loop is the written-out one's arithmetic, so the Hurwitz margins and their slopes

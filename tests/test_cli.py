@@ -489,6 +489,7 @@ def _console(args: list[str], env: dict) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_console_script_output_is_whole_after_its_quick_exit(tmp_path):
     """The entry point ends the process without the interpreter's teardown (os._exit):
     its output is flushed whole (stdout a pipe) and the exit status is the command's;

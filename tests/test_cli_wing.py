@@ -29,6 +29,7 @@ def run_cli(capsys, *args):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_goland_json(capsys):
     """The issue's keys; the published flutter point within 2 %; natural frequencies ascending
     and equal to the independent Galerkin solver's."""
@@ -58,9 +59,10 @@ def test_builtin_is_the_example_file(capsys):
 def test_text_output_and_files(capsys, tmp_path):
     names = ("vg.png", "mode.png", "mode.gif", "vg.csv", "natural.png")
     png, mode, gif, csv, natural = (tmp_path / n for n in names)
-    code, out, _ = run_cli(capsys, "wing", "--plot", str(png), "--mode-plot", str(mode),
-                           "--gif", str(gif), "--csv", str(csv), "--summary",
-                           "--natural-plot", str(natural))  # fmt: skip
+    # Four modes keep the compile short; the full eight run in test_goland_json (slow tier).
+    code, out, _ = run_cli(capsys, "wing", "--modes", "4", "--plot", str(png),
+                           "--mode-plot", str(mode), "--gif", str(gif), "--csv", str(csv),
+                           "--summary", "--natural-plot", str(natural))  # fmt: skip
     assert code == 0
     assert "flutter / converged" in out and "mode mode2" in out and "f (Hz)" in out
     for path in (png, mode, gif, csv, natural):

@@ -191,6 +191,7 @@ def test_forward_reverse_and_vmap_grad_agree():
             )
 
 
+@pytest.mark.slow
 def test_solve_without_derivative_matches_and_refuses_gradients():
     """Consistency: differentiable=False (no implicit-derivative rule traced) gives the
     default solve's answer; differentiating it raises instead of returning zeros."""

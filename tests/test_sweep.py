@@ -179,6 +179,7 @@ def _count_chunk_solves(monkeypatch) -> list:
     return solved
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_from_its_checkpoint(tmp_path, monkeypatch):
     """A sweep stopped after two chunks leaves them in the checkpoint folder; the rerun
     solves only the rest and gives the uninterrupted result exactly. Other inputs are

@@ -86,6 +86,7 @@ def test_section_system_holds_the_section_matrices():
     assert float(system.frequency_scale) == 0.8
 
 
+@pytest.mark.slow
 def test_dense_polynomial_equals_closed_form_for_three_dofs():
     """Consistency: the n-dof Laplace expansion and the closed-form 3-dof one agree."""
     section = jf.Section(**SECTION)
@@ -115,6 +116,7 @@ def test_all_minor_determinant_and_cofactors_match_numpy():
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [4, 6])
 def test_all_minor_polynomial_equals_dense_expansion(n):
     """Consistency: the all-minors expansion (4-8 dofs) and the dense Laplace expansion

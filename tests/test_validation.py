@@ -222,18 +222,33 @@ CASES = {
 }
 
 
+#: method -> the batched solver on (sections, vmax).
+_SOLVERS = {
+    "vg": _VG,
+    "pk": _PK,
+    "fit": lambda batch, vmax: _SS(batch, FIT8.amplitudes, FIT8.poles, vmax),
+    "jones": lambda batch, vmax: _SS(batch, *JONES_PADDED, vmax),
+}
+
+
+class _Solved(dict):
+    """One case's results by method ("vg", "pk", "fit", "jones"), each solved (and compiled)
+    when first asked for: the default tier asks only for some."""
+
+    def __init__(self, name: str):
+        super().__init__()
+        self.name = name
+
+    def __missing__(self, method: str):
+        sections, vmax = CASES[self.name]
+        self[method] = result = _SOLVERS[method](_batch(sections), vmax)
+        return result
+
+
 @functools.cache
-def solved(name: str):
-    """All solvers on one case (cached for the module): V-g, p-k, state space fit / Jones."""
-    sections, vmax = CASES[name]
-    batch = _batch(sections)
-    vg = _VG(batch, vmax)
-    return dict(
-        vg=vg,
-        pk=_PK(batch, vmax),
-        fit=_SS(batch, FIT8.amplitudes, FIT8.poles, vmax),
-        jones=_SS(batch, *JONES_PADDED, vmax),
-    )
+def solved(name: str) -> _Solved:
+    """All solvers on one case (cached for the session): V-g, p-k, state space fit / Jones."""
+    return _Solved(name)
 
 
 @functools.cache

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 
+import jax
 import numpy as np
 
 from ..models.wing_design import GOLAND, WingDesign, read_wing_file, wing_from_dict
@@ -196,12 +197,17 @@ def _curves(args: argparse.Namespace, wing):
     from ..solve.pk import pk_curves
     from ..solve.vg import vg_curves
 
-    system = wing.to_system()
     limit = args.vmax / float(wing.speed_unit())
-    if args.method == "vg":
-        return vg_curves(system, "exact", limit)
     speeds = limit * np.arange(1, 81) / 80
-    return pk_curves(system, "exact", limit, speeds=speeds)
+
+    # Compiled whole, like wing_flutter: op by op, the assembly alone compiles for seconds.
+    @jax.jit
+    def curves(wing):
+        if args.method == "vg":
+            return vg_curves(wing.to_system(), "exact", limit)
+        return pk_curves(wing.to_system(), "exact", limit, speeds=speeds)
+
+    return curves(wing)
 
 
 def _si_rows(rows: list[dict], wing) -> list[dict]:

@@ -10,6 +10,7 @@ is one solve plus one adjoint pass (implicit differentiation of the crossing).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, NamedTuple
 
@@ -105,9 +106,24 @@ def wing_flutter(
     """
     _check_method(method)
     check_range("vmax", vmax, 0.0)
+    return _wing_flutter(wing.validate(), method, vmax, lags, vg_options, pk_options)
+
+
+# One program for the whole solve: called outside jit, the beam and strip assembly
+# otherwise runs op by op, each operation a compilation of its own (Goland, 4 modes:
+# 33 s before the first answer, against 9 s compiled whole; 2-core CPU).
+@functools.partial(jax.jit, static_argnames=("method", "vg_options", "pk_options"))
+def _wing_flutter(
+    wing: Wing,
+    method: str,
+    vmax: ArrayLike,
+    lags: LagApproximation,
+    vg_options: VGOptions,
+    pk_options: PKOptions,
+) -> WingFlutter:
     speed_unit = wing.speed_unit()
     frequency_unit = wing.frequency_unit()
-    system = wing.validate().to_system()
+    system = wing.to_system()
     limit = jnp.asarray(vmax, dtype=float) / speed_unit
     if method == "vg":
         result = vg_flutter(system, "exact", limit, vg_options)
@@ -150,7 +166,12 @@ class WingModes(NamedTuple):
 
 def wing_modes(wing: Wing) -> WingModes:
     """Natural frequencies and mode shapes of the wing's structure (all of its coordinates)."""
-    system, basis = wing.validate().system_and_basis()
+    return _wing_modes(wing.validate())
+
+
+@jax.jit
+def _wing_modes(wing: Wing) -> WingModes:  # one program, as _wing_flutter
+    system, basis = wing.system_and_basis()
     vectors, values = generalized_modes(system.mass, system.stiffness)
     coordinates = vectors.T
     node_y, deflection, twist, camber = mode_fields(wing, coordinates, basis)
