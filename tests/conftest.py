@@ -9,16 +9,6 @@ import math
 import os
 from typing import NamedTuple
 
-# Compile the tests as the command line compiles its stored programs (XLA's classic CPU
-# emitters, no LLVM optimisation; jaxflutter.cli.programs.CPU_COMPILER_OPTIONS): most of
-# the default tier's time on an empty cache is compiling, and these options compile in
-# about two thirds of the time. XLA reads XLA_FLAGS when JAX first starts its CPU backend,
-# so this must come before anything computes. JAXFLUTTER_TEST_XLA=default keeps XLA's own
-# options; test_compile_options runs a sample of the suite that way (slow tier).
-TEST_XLA_FLAGS = "--xla_cpu_use_fusion_emitters=false --xla_backend_optimization_level=0"
-if os.environ.get("JAXFLUTTER_TEST_XLA", "").strip().lower() != "default":
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {TEST_XLA_FLAGS}".strip()
-
 import jax
 import numpy as np
 import pytest
@@ -27,6 +17,32 @@ import scipy.special
 
 import jaxflutter as jf
 from jaxflutter.cli import programs
+
+#: XLA's options of the command line's stored programs (classic CPU emitters, no LLVM
+#: optimisation; jaxflutter.cli.programs.CPU_COMPILER_OPTIONS), as XLA_FLAGS.
+TEST_XLA_FLAGS = "--xla_cpu_use_fusion_emitters=false --xla_backend_optimization_level=0"
+
+
+def xla_options_for(markexpr: str) -> str:
+    """``"cli"`` or ``"default"``: the XLA options this run compiles with.
+
+    The default tier (``-m "not slow"``, pyproject's) compiles as the command line does:
+    most of its time on an empty cache is compiling, and these options compile in about
+    half the time. A run that includes the slow tier (CI's) keeps XLA's own options, those
+    of a user's ``jax.jit``. ``JAXFLUTTER_TEST_XLA=cli|default`` chooses either.
+    test_compile_options.py runs part of the suite with the other one.
+    """
+    chosen = os.environ.get("JAXFLUTTER_TEST_XLA", "").strip().lower()
+    if chosen in ("cli", "default"):
+        return chosen
+    return "cli" if markexpr.strip() == "not slow" else "default"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # XLA reads XLA_FLAGS when JAX starts its CPU backend: before any test module computes.
+    if xla_options_for(config.option.markexpr or "") == "cli":
+        os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {TEST_XLA_FLAGS}".strip()
+
 
 # The command line's caches stay out of the test process: main() run in-process would
 # otherwise switch on JAX's persistent cache in the user's home for every later test.

@@ -1,5 +1,5 @@
-"""The suite compiles with the command line's XLA options; these checks rerun part of it
-with XLA's own (what a user's ``jax.jit`` gets)."""
+"""The default tier compiles with the command line's XLA options, a run with the slow tier
+with XLA's own (conftest.xla_options_for); these checks tie the two together."""
 
 from __future__ import annotations
 
@@ -12,28 +12,33 @@ import pytest
 
 from jaxflutter.cli.programs import CPU_COMPILER_OPTIONS
 
-from .conftest import TEST_XLA_FLAGS
+from .conftest import TEST_XLA_FLAGS, xla_options_for
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_test_flags_are_the_command_lines_compile_options():
-    """Consistency check: conftest's XLA_FLAGS are CPU_COMPILER_OPTIONS, written as flags."""
+def test_test_flags_are_the_command_lines_compile_options(request):
+    """Consistency check: conftest's XLA_FLAGS are CPU_COMPILER_OPTIONS written as flags,
+    and this process has them exactly when it compiles as the command line does."""
     flags = dict(flag.removeprefix("--").split("=") for flag in TEST_XLA_FLAGS.split())
     assert flags == {name: str(value).lower() for name, value in CPU_COMPILER_OPTIONS.items()}
-    if os.environ.get("JAXFLUTTER_TEST_XLA", "").strip().lower() != "default":
-        assert TEST_XLA_FLAGS in os.environ["XLA_FLAGS"]
+    chosen = xla_options_for(request.config.option.markexpr or "")
+    assert (TEST_XLA_FLAGS in os.environ.get("XLA_FLAGS", "")) == (chosen == "cli")
 
 
 @pytest.mark.slow
-def test_validation_holds_with_xlas_default_options(tmp_path):
-    """The default tier's validation of the section solvers (paper values, closed forms,
-    SciPy and NumPy references) passes when compiled with XLA's default options too."""
+def test_section_validation_holds_with_the_other_options(request, tmp_path):
+    """The default tier's validation of the section solvers (the paper's values, closed
+    forms, SciPy and NumPy references) passes with the options this run does not use: the
+    command line's, when the slow tier runs with XLA's own (CI), and the other way round."""
+    chosen = xla_options_for(request.config.option.markexpr or "")
+    other = "default" if chosen == "cli" else "cli"
+    flags = os.environ.get("XLA_FLAGS", "").replace(TEST_XLA_FLAGS, "").strip()
     env = dict(
         os.environ,
-        JAXFLUTTER_TEST_XLA="default",
+        JAXFLUTTER_TEST_XLA=other,
         JAXFLUTTER_TEST_CACHE=str(tmp_path / "cache"),
-        XLA_FLAGS="",
+        XLA_FLAGS=flags,
     )
     modules = ("test_validation.py", "test_flutter.py", "test_onset.py", "test_vg.py")
     done = subprocess.run(

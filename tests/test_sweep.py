@@ -56,7 +56,9 @@ def test_two_host_devices_equal_one_device(wz, wd, chunk):
     give the one-device surface exactly; the timeout turns a hang into a failure. A chunk
     of 600 points once deadlocked jaxlib's batched LAPACK kernels across the two devices
     (the sweep now keeps host work on one device)."""
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    # The test's own XLA options too: the comparison is of devices, not of compilers.
+    flags = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=2"
+    env = dict(os.environ, XLA_FLAGS=flags.strip())
     code = SHARDED.format(wz=wz.tolist(), wd=wd.tolist(), chunk=chunk)
     proc = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300

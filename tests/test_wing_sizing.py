@@ -8,6 +8,8 @@ independent V-g check.
 
 from __future__ import annotations
 
+import re
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -16,7 +18,7 @@ import scipy.optimize
 
 from jaxflutter.models.wing import wing
 from opt.sizing import OptStatus, SizingOptions
-from opt.wing_sizing import envelope_damping, minimum_rib_mass_jit
+from opt.wing_sizing import envelope_damping, minimum_rib_mass, minimum_rib_mass_jit
 
 from .wing_reference import GOLAND
 
@@ -29,6 +31,22 @@ OPTIONS = SizingOptions(tolerance=1e-6, constraint_tolerance=1e-6)
 def _wing(thickness):
     return wing(**GOLAND, camber_modes=1, rib_thickness=thickness, rib_width_fraction=0.25,
                 structural_damping=0.02, n_elements=6, n_modes=4)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("changes", "words"),
+    [
+        (dict(bounds=(0.03, 0.004)), "bounds: need 0 < t_min < t_max (m)"),
+        (dict(bounds=(0.0, 0.03)), "bounds: need 0 < t_min < t_max (m)"),
+        (dict(algorithm="newton"), "algorithm: must be 'sqp' or 'al'"),
+        (dict(constraint="mass"), "constraint: must be 'ks' or 'flutter'"),
+    ],
+)
+def test_bad_input_is_refused_naming_the_parameter(changes, words):
+    """Checked before anything compiles, with the parameter's name and allowed range."""
+    arguments = dict(bounds=BOUNDS) | changes
+    with pytest.raises(ValueError, match=re.escape(words)):
+        minimum_rib_mass(_wing(np.array([0.015, 0.015])), ALTITUDES, DIVE, **arguments)
 
 
 @pytest.mark.slow
