@@ -91,6 +91,23 @@ def camber_alone_reference(kappa: float, r_delta2: float = 4.0 / 45.0):
     return k_f, c_coef, (k_f**2 + c_coef * kappa) ** -0.5
 
 
+def slow_except(fast, cases, id=None) -> list:
+    """``cases`` as ``pytest.param``s for ``parametrize``, each marked slow unless it is in
+    ``fast``: the default tier runs those, the slow tier the rest. A tuple case gives one
+    value per argument; ``id(*case)``, when given, names it."""
+    params = []
+    for case in cases:
+        values = case if isinstance(case, tuple) else (case,)
+        params.append(
+            pytest.param(
+                *values,
+                id=None if id is None else id(*values),
+                marks=() if case in fast else pytest.mark.slow,
+            )
+        )
+    return params
+
+
 #: Resident memory (MiB) of a test process above which the end of a test drops every
 #: compiled program, as the end of a module does (``JAXFLUTTER_TEST_MEMORY_CAP_MIB``).
 #: A test that runs the library op by op leaves a few hundred MiB of small executables;

@@ -9,6 +9,8 @@ differences for gradients. Consistency checks (two code paths of this package) a
 
 from __future__ import annotations
 
+import itertools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,7 +26,7 @@ from jaxflutter.models.camber_section import (
     plate_radius_of_gyration,
 )
 
-from .conftest import camber_alone_reference
+from .conftest import camber_alone_reference, slow_except
 from .test_system import numpy_lowest_onset
 
 
@@ -70,11 +72,12 @@ _FAST_LEGENDRE = {(-0.4, "plunge,pitch,camber"), (0.1, "camber")}
 
 @pytest.mark.parametrize(
     ("a", "dofs"),
-    [
-        pytest.param(a, dofs, marks=() if (a, dofs) in _FAST_LEGENDRE else pytest.mark.slow)
-        for a in (-0.4, 0.1)
-        for dofs in ("plunge,pitch,camber", "pitch,camber", "plunge,camber", "camber")
-    ],
+    slow_except(
+        _FAST_LEGENDRE,
+        itertools.product(
+            (-0.4, 0.1), ("plunge,pitch,camber", "pitch,camber", "plunge,camber", "camber")
+        ),
+    ),
 )
 def test_one_legendre_mode_is_the_papers_section(a, dofs):
     """Consistency: with psi_2 alone every matrix equals the 3-dof Section's."""
@@ -212,7 +215,7 @@ def test_bad_input_is_refused_naming_the_parameter(kwargs, words):
         camber_section(**args)
 
 
-@pytest.mark.parametrize("kappa", [pytest.param(0.05, marks=pytest.mark.slow), 0.2])
+@pytest.mark.parametrize("kappa", slow_except({0.2}, [0.05, 0.2]))
 def test_camber_alone_with_psi2_is_eq16_17(kappa):
     """psi_2 alone (plunge, pitch and psi_3 left out): the paper's closed form, Eq. (16)-(17)."""
     k_f, _, v_f = camber_alone_reference(kappa)

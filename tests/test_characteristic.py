@@ -18,6 +18,8 @@ from jaxflutter.solve.characteristic import (
 )
 from jaxflutter.solve.statespace import QUASI_STEADY, state_matrix_coefficients
 
+from .conftest import slow_except
+
 DOF_SETS = ["plunge,pitch,camber", "plunge,pitch", "plunge,camber", "pitch,camber", "camber"]
 WAKES = {"jones": jf.JONES, "fit": jf.FIT8, "quasi-steady": QUASI_STEADY}
 
@@ -51,24 +53,19 @@ def test_roots_are_the_eigenvalues_over_speed(dofs, wake):
             )
 
 
-def _routh_cases():
-    """Every dof set, wake and array form; the default tier takes one case per dof set, the
-    wakes and forms in turn (so each wake and both forms run), the slow tier the rest."""
-    cases = list(itertools.product(DOF_SETS, WAKES, [False, True]))
-    fast = {(d, w, r) for i, (d, w, r) in enumerate(
-        (dofs, list(WAKES)[i % 3], bool(i % 2)) for i, dofs in enumerate(DOF_SETS)
-    )}  # fmt: skip
-    return [
-        pytest.param(
-            d, w, r,
-            id=f"{d}-{w}-{'rolled' if r else 'unrolled'}",
-            marks=() if (d, w, r) in fast else pytest.mark.slow,
-        )
-        for d, w, r in cases
-    ]  # fmt: skip
+#: The default tier's Routh cases: one per dof set, the wakes and the array forms in turn
+#: (so each wake and both forms run); the slow tier runs every combination.
+_FAST_ROUTH = {(dofs, list(WAKES)[i % 3], bool(i % 2)) for i, dofs in enumerate(DOF_SETS)}
 
 
-@pytest.mark.parametrize("dofs, wake, rolled", _routh_cases())
+@pytest.mark.parametrize(
+    "dofs, wake, rolled",
+    slow_except(
+        _FAST_ROUTH,
+        itertools.product(DOF_SETS, WAKES, [False, True]),
+        id=lambda dofs, wake, rolled: f"{dofs}-{wake}-{'rolled' if rolled else 'unrolled'}",
+    ),
+)
 def test_routh_test_agrees_with_eigenvalues(dofs, wake, rolled):
     """Routh-Hurwitz says stable exactly where NumPy's max Re(eig) < tol (away from |g| < 1e-9),
     with the array written out and rolled into a loop."""

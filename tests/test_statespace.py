@@ -18,7 +18,7 @@ from jaxflutter.solve.statespace import (
     state_matrix_coefficients,
 )
 
-from .conftest import camber_alone_reference
+from .conftest import camber_alone_reference, slow_except
 
 
 def test_no_flow_eigenvalues_are_structural_frequencies():
@@ -62,15 +62,7 @@ def _camber_crossing(kappa, lags):
     return scipy.optimize.brentq(lambda u: float(max_growth_rate(s, u, lags)), lo, hi, xtol=1e-13)
 
 
-@pytest.mark.parametrize(
-    "kappa",
-    [
-        pytest.param(0.05, marks=pytest.mark.slow),
-        0.2,
-        pytest.param(0.5, marks=pytest.mark.slow),
-        1.0,
-    ],
-)
+@pytest.mark.parametrize("kappa", slow_except({0.2, 1.0}, [0.05, 0.2, 0.5, 1.0]))
 def test_camber_alone_crossing_matches_eq17(kappa):
     """Eq. (16)-(18): the state space with the high-order fit crosses zero at V_F* within 1e-3,
     with R. T. Jones's approximation within 1 %."""

@@ -15,11 +15,10 @@ import scipy.stats
 
 from jaxflutter.solve.tracking import best_assignment, modal_assurance, track_modes
 
+from .conftest import slow_except
 
-@pytest.mark.parametrize(
-    "n",
-    [2, 3, pytest.param(4, marks=pytest.mark.slow), pytest.param(7, marks=pytest.mark.slow), 12],
-)
+
+@pytest.mark.parametrize("n", slow_except({2, 3, 12}, [2, 3, 4, 7, 12]))
 def test_assignment_matches_scipy_hungarian(n):
     """On MAC-like scores (a permutation plus noise) the total equals SciPy's optimum."""
     rng = np.random.default_rng(n)
